@@ -1,5 +1,5 @@
 """``corrcore simulate`` and ``corrcore evolve``: the JSON contract of issue 4 item 9 and one-line
-errors (exit 2, no traceback), driven as a user would. Short cases: 2 bays, dt = 2e-5 s."""
+errors (exit 2, no traceback), driven as a user would. Short cases: 8 bays (the fewest allowed), dt = 2e-5 s."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 
 from corrcore.cli import main
 
-FAST = ["--bays", "2", "--dt", "2e-5", "--lead-in", "0.2"]
+FAST = ["--bays", "8", "--dt", "2e-5", "--lead-in", "0.2"]
 CASE = ["--speed-kmh", "142", "--wavelength-m", "0.1", "--amplitude-m", "1e-4"]
 
 
@@ -30,14 +30,14 @@ def test_simulate_json_contract(capsys, tmp_path):
     assert set(r) == {"x_m", "force_longitudinal_N", "force_lateral_N", "force_vertical_N", "wear_x_m",
                       "wear_depth_m"}
     n = len(r["x_m"])
-    assert n == round(1.2 / (142 / 3.6 * 2e-5)) or abs(n - 1.2 / (142 / 3.6 * 2e-5)) < 1.5   # one passage
+    assert abs(n - 4.8 / (142 / 3.6 * 2e-5)) < 1.5                   # one passage of 8 bays (4.8 m)
     assert len(r["force_vertical_N"]) == len(r["force_lateral_N"]) == len(r["force_longitudinal_N"]) == n
-    assert len(r["wear_x_m"]) == len(r["wear_depth_m"]) == 1200          # 1 mm mesh on 1.2 m
+    assert len(r["wear_x_m"]) == len(r["wear_depth_m"]) == 4800          # 1 mm mesh on 4.8 m
     # the 200 kN static load (Table 2) is carried on average by the two wheels: 100 kN each (3 %)
     assert np.mean(r["force_vertical_N"]) == pytest.approx(100e3, rel=0.03)
     assert min(r["wear_depth_m"]) >= 0.0 and max(r["wear_depth_m"]) > 0.0
     saved = np.load(out_file)
-    assert saved["wear_depth"].shape == (2, 1200, 41)
+    assert saved["wear_depth"].shape == (2, 4800, 41)
 
 
 def test_evolve_json_contract_and_progress(capsys, tmp_path):
@@ -46,7 +46,8 @@ def test_evolve_json_contract_and_progress(capsys, tmp_path):
                              "--out", str(out_file), "--json")
     assert code == 0, err
     r = json.loads(out)
-    assert set(r) == {"x_m", "profile_initial_m", "profile_final_m", "passages"}
+    assert set(r) == {"x_m", "profile_initial_m", "profile_final_m", "passages", "growth"}
+    assert r["growth"]["roughness_1x_initial_m"] == pytest.approx(1e-4, rel=1e-6)
     assert r["passages"] == 2000
     assert "2/2 simulations" in err                 # progress bar on stderr
     init, final = np.array(r["profile_initial_m"]), np.array(r["profile_final_m"])
@@ -64,6 +65,14 @@ def test_evolve_json_contract_and_progress(capsys, tmp_path):
      ["--model = 'elastic'", "rotating, nonrotating, rigid"]),
     (["--speed-kmh", "100", "--wavelength-m", "0.12345678", "--amplitude-m", "1e-4"], ["cannot be made periodic"]),
     (["--speed-kmh", "100", "--wavelength-m", "0.156", "--amplitude-m", "1e-4", "--bays", "11"], ["not periodic"]),
+    (["--speed-kmh", "100", "--wavelength-m", "0.1", "--amplitude-m", "1e-4", "--bays", "2"],
+     ["--bays = 2", "[8, 200]"]),
+    (["--speed-kmh", "100", "--wavelength-m", "0.1", "--amplitude-m", "1e-4", "--journal-mass", "heavy"],
+     ["--journal-mass = 'heavy'"]),
+    (["--speed-kmh", "100", "--wavelength-m", "0.1", "--amplitude-m", "1e-4", "--damping-ratio", "2"],
+     ["--damping-ratio = 2", "[0, 1]"]),
+    (["--speed-kmh", "100", "--wavelength-m", "0.1", "--amplitude-m", "1e-4", "--lead-in", "1000"],
+     ["--lead-in = 1000", "[0, 40]"]),
 ])
 def test_bad_input_is_one_line_exit_2(capsys, argv, words):
     code, out, err = run_cli(capsys, "simulate", *argv)

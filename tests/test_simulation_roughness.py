@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from corrcore.errors import InputError
-from corrcore.simulation.roughness import RailProfile, check_periodic, from_array, periodic_bays, sinusoid
+from corrcore.simulation.roughness import MIN_BAYS, RailProfile, check_periodic, from_array, periodic_bays, sinusoid
 
 
 def test_paper_wavelengths_give_the_paper_bays():
     """Paper section 4: 11 bays of 0.6 m hold 60 x 0.11 m; 13 bays hold 50 x 0.156 m (exact)."""
     assert periodic_bays(0.11) == 11
     assert periodic_bays(0.156) == 13
-    assert periodic_bays(0.1) == 2
+    assert periodic_bays(0.1) == MIN_BAYS == 8      # the shortest ring allowed (docs/simulation.md, "Ring length")
+    assert periodic_bays(0.1, min_bays=2) == 2
     assert check_periodic(0.11, 6.6) == 60
     assert check_periodic(0.156, 7.8) == 50
 
@@ -53,3 +57,15 @@ def test_measured_array_wraps_and_resamples():
 def test_bad_arrays_are_rejected(bad, match):
     with pytest.raises(InputError, match=match):
         RailProfile(1.2, *bad)
+
+
+def test_profile_of_another_length_than_the_track_is_refused(paper_model):
+    """No silent stretching: a 1.0 m profile on a 1.2 m (2-bay) track is an InputError."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from _simulation_fixtures import small_track
+    from corrcore.simulation.integrator import build
+    from corrcore.simulation.parameters import SimulationParameters
+    with pytest.raises(InputError, match=r"profile length = 1 m is not the cyclic track length 1.2 m"):
+        build(SimulationParameters(), sinusoid(1.0, 0.1, 1e-5), paper_model, small_track())
+    with pytest.raises(InputError, match=r"profile length = 1 m is not a whole number of sleeper bays"):
+        build(SimulationParameters(), sinusoid(1.0, 0.1, 1e-5), paper_model)

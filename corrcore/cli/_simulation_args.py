@@ -17,33 +17,57 @@ def add_case_arguments(p) -> None:
     p.add_argument("--bays", type=int, default=None, metavar="N",
                    help="sleeper bays of the cyclic track (default: the fewest that make the roughness periodic)")
     p.add_argument("--dt", type=float, default=1e-5, metavar="S", help="time step, s [1e-7, 5e-5]; default 1e-5")
-    p.add_argument("--lead-in", type=float, default=1.0, metavar="L",
-                   help="start-up run discarded before recording, in cyclic lengths; default 1")
+    p.add_argument("--lead-in", type=float, default=None, metavar="L",
+                   help="start-up run discarded before recording, in cyclic lengths [0, 40]; default: "
+                        "3 / (zeta omega) at the excitation frequency (8 for 142 km/h, 0.11 m)")
+    p.add_argument("--damping-ratio", type=float, default=None, metavar="Z",
+                   help="modal damping ratio of the wheelset's elastic modes [0, 1]; default 0.001")
+    p.add_argument("--conicity", type=float, default=None, metavar="G",
+                   help="tread conicity [0, 0.5]; default 0.025 (1:40 cone); 0 = cylindrical tread")
+    p.add_argument("--journal-mass", default="0", metavar="KG",
+                   help="mass lumped on each journal, kg [0, 1e5], or 'table2' (616 kg: Table 2's 2700 kg, "
+                        "but it detunes the B-F and B-B crossings); default 0")
     p.add_argument("--out", metavar="FILE.npz", help="also save the full result as .npz")
     p.add_argument("--json", action="store_true", help="print JSON (arrays in SI)")
 
 
 def case_from_args(args):
     """(SimulationParameters, RailProfile) from the parsed arguments; InputError on bad input."""
-    from corrcore.simulation.parameters import SimulationParameters
-    from corrcore.simulation.roughness import MAX_AMPLITUDE, periodic_bays, sinusoid
+    from corrcore.simulation.parameters import MAX_LEAD_IN, SimulationParameters
+    from corrcore.simulation.roughness import MAX_AMPLITUDE, MIN_BAYS, periodic_bays, sinusoid
+    from corrcore.track import table1
 
     v = check_range("--speed-kmh", args.speed_kmh, 0.0, 540.0, low_open=True, unit="km/h")
     lam = check_range("--wavelength-m", args.wavelength_m, 0.0, None, low_open=True, unit="m")
     amp = check_range("--amplitude-m", args.amplitude_m, 0.0, MAX_AMPLITUDE, unit="m")
     if args.model not in MODELS:
         raise InputError(f"--model = {args.model!r} is not a wheelset model: use one of {', '.join(MODELS)}")
-    spacing = 0.6
+    spacing = table1().sleeper.spacing
     if args.bays is None:
         bays = periodic_bays(lam, spacing)
     else:
-        bays = int(check_range("--bays", args.bays, 2, 200))
+        bays = int(check_range("--bays", args.bays, MIN_BAYS, 200))
     length = bays * spacing
     if lam < 0.01 or lam > length:
         raise InputError(f"--wavelength-m = {lam:g} m is outside the valid range [0.01, {length:g}] m "
                          f"(1 cm to the cyclic length of {bays} bays)")
     dt = check_range("--dt", args.dt, 1e-7, 5e-5, unit="s")
-    lead = check_range("--lead-in", args.lead_in, 0.0, 100.0)
-    params = SimulationParameters(speed=v / 3.6, wheelset_model=args.model, dt=dt, lead_in=lead)
+    lead = None if args.lead_in is None else check_range("--lead-in", args.lead_in, 0.0, MAX_LEAD_IN)
+    extra = {}
+    if args.damping_ratio is not None:
+        extra["wheelset_damping_ratio"] = check_range("--damping-ratio", args.damping_ratio, 0.0, 1.0)
+    if args.conicity is not None:
+        extra["conicity"] = check_range("--conicity", args.conicity, 0.0, 0.5)
+    jm = str(args.journal_mass).strip().lower()
+    extra["journal_mass"] = "table2" if jm == "table2" else check_range("--journal-mass", _number(jm, "--journal-mass"),
+                                                                         0.0, 1e5, unit="kg")
+    params = SimulationParameters(speed=v / 3.6, wheelset_model=args.model, dt=dt, lead_in=lead, **extra)
     profile = sinusoid(length, lam, amp, dx=params.wear_dx)
     return params, profile
+
+
+def _number(text: str, name: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(f"{name} = {text!r} is not a number") from None

@@ -1,10 +1,15 @@
 """``corrcore evolve``: the corrugation evolution loop: simulate, add factor x wear to the profile, repeat.
 
-    corrcore evolve --speed-kmh V --wavelength-m W --amplitude-m A --simulations K --factor F
-        [--model ...] [--bays N] [--dt S] [--lead-in L] [--out FILE.npz] --json
+    corrcore evolve --speed-kmh V --wavelength-m W --amplitude-m A [--simulations K] [--factor F]
+        [--model ...] [--bays N] [--dt S] [--lead-in L] [--damping-ratio Z] [--conicity G]
+        [--journal-mass KG|table2] [--out FILE.npz] --json
 
-prints ``{"x_m", "profile_initial_m", "profile_final_m", "passages"}`` (rail under the wheel at
-y = +0.75 m); progress on stderr. With ``--out`` the profile is saved after every simulation.
+Defaults: the paper's 100 simulations x 1000 passages and the model defaults of
+corrcore.simulation.parameters (the paper cases of docs/simulation.md). Prints ``{"x_m",
+"profile_initial_m", "profile_final_m", "passages", "growth"}`` (rail under the wheel at y = +0.75 m;
+``growth``: the roughness component at the roughness wavenumber before and after, wear at crests and
+troughs: corrcore.simulation.paper_cases.growth_figures); progress on stderr. With ``--out`` the
+profile is saved after every simulation.
 """
 
 from __future__ import annotations
@@ -15,26 +20,35 @@ from corrcore.errors import check_range
 
 def run(args) -> dict:
     from corrcore.simulation.evolution import evolve, terminal_progress
+    from corrcore.simulation.paper_cases import growth_figures
 
     params, profile = case_from_args(args)
     k = check_range("--simulations", args.simulations, 1, 100000)
     f = check_range("--factor", args.factor, 0.0, 1e7, low_open=True)
     result = evolve(params, profile, int(k), f, progress=terminal_progress(), save_path=args.out)
-    return result.to_dict(0)
+    out = result.to_dict(0)
+    out["growth"] = growth_figures(result.x, result.profile_initial[0], result.profile_final[0], args.wavelength_m)
+    return out
 
 
 def format_text(result: dict) -> str:
     import numpy as np
     d = np.asarray(result["profile_final_m"]) - np.asarray(result["profile_initial_m"])
+    g = result["growth"]
     return (f"passages: {result['passages']:g}\n"
-            f"profile change (m): min {d.min():.4g}, max {d.max():.4g}")
+            f"profile change (m): min {d.min():.4g}, max {d.max():.4g}\n"
+            f"roughness component at the roughness wavenumber: {g['roughness_1x_initial_m'] * 1e6:.3f} -> "
+            f"{g['roughness_1x_final_m'] * 1e6:.3f} um ({g['roughness_1x_change_percent']:+.2f} %)\n"
+            f"mean wear at troughs / crests: {g['wear_at_troughs_m'] * 1e6:.3f} / {g['wear_at_crests_m'] * 1e6:.3f} um "
+            f"(ratio {g['troughs_over_crests']:.3f})")
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("evolve", help="corrugation evolution over many passages",
                               description=__doc__.splitlines()[0])
     add_case_arguments(p)
-    p.add_argument("--simulations", type=int, required=True, metavar="K", help="simulations to run [1, 100000]")
-    p.add_argument("--factor", type=float, required=True, metavar="F",
-                   help="passages represented by each simulation (wear multiplier), (0, 1e7]")
+    p.add_argument("--simulations", type=int, default=100, metavar="K",
+                   help="simulations to run [1, 100000]; default 100 (the paper's)")
+    p.add_argument("--factor", type=float, default=1000.0, metavar="F",
+                   help="passages represented by each simulation (wear multiplier), (0, 1e7]; default 1000")
     p.set_defaults(run=run, format_text=format_text)

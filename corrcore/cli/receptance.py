@@ -15,7 +15,7 @@ def register(sub):
     g.add_argument("--speed-rad-s", type=float, metavar="W", help="spin speed Omega, rad/s")
     p.add_argument("--freqs-hz", required=True, metavar="A:B:N", help="frequencies, Hz")
     p.add_argument("--damping-ratio", type=float, default=None,
-                   help="modal damping ratio of the elastic modes (default 0.01)")
+                   help="modal damping ratio of the elastic modes (default 0.001, the coupled run's)")
     p.set_defaults(run=run, format_text=format_text)
 
 

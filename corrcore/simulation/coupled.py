@@ -1,7 +1,7 @@
 """Assembly of the coupled wheelset-track-contact system (issue 4, item 4) as plain arrays.
 
-Wheelset (paper eq. 39, Eulerian coordinates q_w; unit modal mass plus the journal masses
-M = I + m_j sum_j Phi_j^T Phi_j, which bring the total to Table 2's 2700 kg by default):
+Wheelset (paper eq. 39, Eulerian coordinates q_w; unit modal mass plus optional journal masses
+M = I + m_j sum_j Phi_j^T Phi_j, m_j = 0 by default: the wheelset of the Campbell diagram):
     M q_w'' + (D - 2 Omega G + D_s) q_w' + (K + Omega^2 (C + K_sigma) + K_s) q_w
         = Omega^2 L + sum_j Phi_j^T (-P/2 e_z + k_s u_ref,j) + sum_c [Phi_c^T F_c + Theta_n,c^T M_c]
 with the primary suspension K_s = sum_j Phi_j^T diag(k) Phi_j, D_s likewise, at the journals j
@@ -103,13 +103,11 @@ def assemble(wheelset_model, track, params: SimulationParameters, contact: Wheel
     ``damped=False`` removes all viscous damping (wheelset, suspension, track) for energy checks."""
     p = params
     kind = p.wheelset_model
+    ws = wheelset_matrices(wheelset_model, p, damped=damped)
+    spin, Dw, Kw, fw, M, Pj, k = ws.spin, ws.D, ws.K, ws.f, ws.M, ws.Pj, ws.suspension_stiffness
     r0 = float(wheelset_model.geometry.contact_points()[0][0])
-    spin = p.speed / r0
-    sys = wheelset_model.system(kind, stress_stiffening=p.stress_stiffening,
-                                damping_ratio=p.wheelset_damping_ratio if damped else 0.0)
+    sys = ws.system
     mask = np.asarray(wheelset_model.coords.rigid, bool) if kind == "rigid" else np.ones(wheelset_model.size, bool)
-    Dw, Kw = sys.eulerian(spin)
-    fw = spin**2 * sys.L if kind != "nonrotating" else np.zeros(sys.size)
     contact = contact or WheelRailContact(friction=p.friction,
                                           **({"grid": p.fastsim_grid} if p.fastsim_grid else {}))
     a = track.params.sleeper.rail_seat_half_distance
@@ -123,18 +121,6 @@ def assemble(wheelset_model, track, params: SimulationParameters, contact: Wheel
         conv[2] = 0.0        # the lowest point's label shift cancels the vertical convective part
         Pphi.append(spin * conv)
         Th.append(rows.Theta)
-    s = p.suspension
-    yj = np.array([s.journal_y, -s.journal_y])
-    Pj = wheelset_model.Phi(np.zeros(2), yj, np.pi)[:, :, mask]
-    k = np.array([s.stiffness_x, s.stiffness_y, s.stiffness_z])
-    c = np.array([s.damping_x, s.damping_y, s.damping_z]) if damped else np.zeros(3)
-    m_j = table2_journal_mass(wheelset_model) if p.journal_mass is None else p.journal_mass
-    M = np.eye(Kw.shape[0])
-    for j in range(2):
-        M = M + m_j * Pj[j].T @ Pj[j]
-        Kw = Kw + Pj[j].T @ (k[:, None] * Pj[j])
-        Dw = Dw + Pj[j].T @ (c[:, None] * Pj[j])
-        fw = fw + Pj[j].T @ np.array([0.0, 0.0, -0.5 * p.static_load])
     K, C = track.matrices
     kp, cp = track.pad_coefficients()
     B = track.seat_operator().reshape(-1, track.n_dof)
@@ -155,6 +141,54 @@ def assemble(wheelset_model, track, params: SimulationParameters, contact: Wheel
                          np.array([track.rail_block(0).start, track.rail_block(1).start], np.int64), track.n_rail,
                          frames, np.array(res_nn), contact, contact.constants(), float(track.length), track,
                          np.linalg.inv(M), M)
+
+
+@dataclass
+class WheelsetMatrices:
+    """The wheelset part of the coupled system (module docstring), SI: M q'' + D q' + K q = f.
+
+    system: the wheelset ModalSystem (the matrices the Campbell diagram and the receptances use);
+    spin: Omega, rad/s; journal_mass: kg per journal; Pj: (2, 3, Nw) journal rows;
+    suspension_stiffness: (3,) N/m per journal (x, y, z), already in K (zeros without suspension)."""
+
+    system: object
+    spin: float
+    journal_mass: float
+    M: np.ndarray
+    D: np.ndarray
+    K: np.ndarray
+    f: np.ndarray
+    Pj: np.ndarray
+    suspension_stiffness: np.ndarray
+
+
+def wheelset_matrices(wheelset_model, params: SimulationParameters, damped: bool = True,
+                      suspension: bool = True) -> WheelsetMatrices:
+    """Wheelset matrices of the coupled run of ``params`` (paper eq. 39 plus journal masses, primary
+    suspension and the static load on the journals). ``suspension=False`` gives the free wheelset
+    (the one of the Campbell diagram), e.g. to check its frequencies and crossings."""
+    p = params
+    kind = p.wheelset_model
+    r0 = float(wheelset_model.geometry.contact_points()[0][0])
+    spin = p.speed / r0
+    system = wheelset_model.system(kind, stress_stiffening=p.stress_stiffening,
+                                   damping_ratio=p.wheelset_damping_ratio if damped else 0.0)
+    mask = np.asarray(wheelset_model.coords.rigid, bool) if kind == "rigid" else np.ones(wheelset_model.size, bool)
+    D, K = system.eulerian(spin)
+    f = spin**2 * system.L if kind != "nonrotating" else np.zeros(system.size)
+    s = p.suspension
+    yj = np.array([s.journal_y, -s.journal_y])
+    Pj = wheelset_model.Phi(np.zeros(2), yj, np.pi)[:, :, mask]
+    k = np.array([s.stiffness_x, s.stiffness_y, s.stiffness_z]) if suspension else np.zeros(3)
+    c = np.array([s.damping_x, s.damping_y, s.damping_z]) if (damped and suspension) else np.zeros(3)
+    m_j = table2_journal_mass(wheelset_model) if p.journal_mass == "table2" else float(p.journal_mass)
+    M = np.eye(K.shape[0])
+    for j in range(2):
+        M = M + m_j * Pj[j].T @ Pj[j]
+        K = K + Pj[j].T @ (k[:, None] * Pj[j])
+        D = D + Pj[j].T @ (c[:, None] * Pj[j])
+        f = f + Pj[j].T @ np.array([0.0, 0.0, -0.5 * p.static_load])
+    return WheelsetMatrices(system, spin, m_j, M, D, K, f, np.ascontiguousarray(Pj), k)
 
 
 def table2_journal_mass(wheelset_model, total_mass: float = 2700.0) -> float:

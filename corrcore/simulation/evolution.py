@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corrcore.errors import InputError, check_range
-from corrcore.simulation.integrator import build
+from corrcore.simulation.integrator import build, lead_in_cycles
 from corrcore.simulation.parameters import SimulationParameters
 from corrcore.simulation.roughness import RailProfile
 from corrcore.simulation.wear_passage import record_passage
@@ -89,7 +89,7 @@ def evolve(params: SimulationParameters, profile: RailProfile, simulations: int,
         raise InputError(f"profile must be a RailProfile, got {type(profile).__name__}")
     prof = profile.copy()
     st = build(params, prof, wheelset_model, track)
-    n_lead = int(round(params.lead_in * st.steps_per_passage))
+    n_lead = int(round(lead_in_cycles(params, st.profile, st.system.length) * st.steps_per_passage))
     if n_lead:
         st.run(n_lead, record_every=n_lead)
     history, summaries = [], []

@@ -17,10 +17,9 @@ is a whole number of steps. Measured on simulation 1 (rotating): halving dt chan
 < 0.03 % and the wear per passage by < 0.05 %.
 
 Start-up: the run starts from the static equilibrium (:func:`corrcore.simulation.coupled.static_equilibrium`)
-at x = 0 with zero velocities; ``params.lead_in`` cyclic lengths (default 1, i.e. 0.17 s at 142 km/h)
-are run and discarded before the recorded passage(s). Measured on simulation 1: a lead-in of 2
-instead of 1 changes the force amplitudes by < 0.3 % and the wear per passage by < 0.5 %. Successive
-simulations of the evolution loop continue from the previous state.
+at x = 0 with zero velocities; ``params.lead_in`` cyclic lengths (default: :func:`lead_in_cycles`,
+3 / (zeta omega) at the excitation frequency, 8 rings for simulation 1) are run and discarded before
+the recorded passage(s). Successive simulations of the evolution loop continue from the previous state.
 """
 
 from __future__ import annotations
@@ -108,15 +107,57 @@ class Stepper:
                 "total": float(kin + strain + contact)}
 
 
+def lead_in_cycles(params, profile, length: float) -> float:
+    """Start-up length, in cyclic lengths, for ``params.lead_in = None``: the time 3 / (zeta omega)
+    in which a free mode of damping ratio zeta (the wheelset's modal damping) at the roughness
+    excitation frequency omega = V k decays to e^-3 = 5 % of its amplitude, k the wavenumber of the
+    profile's largest harmonic. At least 1 ring; at most MAX_LEAD_IN rings (zeta = 0, or a flat rail:
+    the ring length itself sets nothing, so 1). Simulation 1 at zeta = 0.1 %: 8 rings (1.33 s).
+
+    The coupled modes are damped further by creep and the track (about 0.6 % for B-F even with an
+    undamped wheelset), so this bound is on the safe side: docs/simulation.md, "Lead-in", measures
+    the wear of the recorded passage against the lead-in."""
+    from corrcore.simulation.parameters import MAX_LEAD_IN
+    if params.lead_in is not None:
+        return float(params.lead_in)
+    h = np.asarray(profile.height, float)
+    spec = np.abs(np.fft.rfft(h - h.mean(axis=1, keepdims=True), axis=1)).max(axis=0)
+    if spec.size < 2 or spec[1:].max() <= 0.0:
+        return 1.0
+    m = int(np.argmax(spec[1:])) + 1
+    omega = params.speed * 2 * np.pi * m / length
+    zeta = params.wheelset_damping_ratio
+    if zeta <= 0.0:
+        return MAX_LEAD_IN
+    rings = 3.0 / (zeta * omega) / (length / params.speed)
+    return float(min(max(math.ceil(rings), 1), MAX_LEAD_IN))
+
+
+def check_profile_on_track(profile, length: float) -> None:
+    """InputError unless the profile's cyclic length is the track's (no silent stretching)."""
+    from corrcore.errors import InputError
+    if abs(profile.length - length) > 1e-9 * length:
+        raise InputError(f"profile length = {profile.length:g} m is not the cyclic track length {length:g} m: "
+                         "make the roughness on the track's ring (n_bays x sleeper spacing)")
+
+
 def build(params, profile, wheelset_model=None, track=None, damped: bool = True) -> Stepper:
-    """A Stepper for ``params`` on ``profile`` (cyclic length = the track's), models built if not given."""
+    """A Stepper for ``params`` on ``profile``, models built if not given. Without ``track`` the Table 1
+    track is built with the number of bays whose length is the profile's (InputError if none is);
+    with one, the profile must have the track's cyclic length."""
+    from corrcore.errors import InputError
     from corrcore.track import build_track, table1
     from corrcore.wheelset import load_model
 
     model = wheelset_model or load_model("paper")
     if track is None:
-        n_bays = int(round(profile.length / 0.6))
+        spacing = table1().sleeper.spacing
+        n_bays = int(round(profile.length / spacing))
+        if n_bays < 1 or abs(n_bays * spacing - profile.length) > 1e-9 * profile.length:
+            raise InputError(f"profile length = {profile.length:g} m is not a whole number of sleeper bays of "
+                             f"{spacing:g} m: make the roughness on n_bays x {spacing:g} m")
         track = build_track(table1(n_bays, rail_max_frequency_hz=params.rail_max_frequency_hz,
                                    friction_coefficient=params.friction))
+    check_profile_on_track(profile, float(track.length))
     system = assemble(model, track, params, damped=damped)
     return Stepper(system, profile)

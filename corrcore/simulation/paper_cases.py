@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corrcore.simulation.parameters import SimulationParameters
-from corrcore.simulation.roughness import sinusoid
+from corrcore.simulation.roughness import sinusoid, sleeper_spacing
 
 CASES = {
     "simulation_1": {"label": "B-F", "speed_kmh": 142.0, "wavelength_m": 0.11, "amplitude_m": 100e-6, "bays": 11,
@@ -44,7 +44,7 @@ def case_inputs(name: str, model: str = "rotating", **overrides):
     """(SimulationParameters, RailProfile) of a paper case for a wheelset model."""
     c = CASES[name]
     params = SimulationParameters(speed=c["speed_kmh"] / 3.6, wheelset_model=model, **overrides)
-    profile = sinusoid(c["bays"] * 0.6, c["wavelength_m"], c["amplitude_m"], dx=params.wear_dx)
+    profile = sinusoid(c["bays"] * sleeper_spacing(), c["wavelength_m"], c["amplitude_m"], dx=params.wear_dx)
     return params, profile
 
 
@@ -62,15 +62,50 @@ def harmonic_content(x, y, wavelength, length):
     return float(spec[m]), float(spec[2 * m]) if 2 * m < spec.size else 0.0
 
 
+def phase_windows(x, wavelength, width: float = 1 / 16) -> dict:
+    """Boolean masks of x near the crests (phase 1/4), troughs (3/4) and zero crossings of
+    z = A sin(2 pi x / wavelength), within +-width of a wavelength."""
+    phase = np.mod(np.asarray(x) / wavelength, 1.0)
+
+    def near(p):
+        return np.abs(((phase - p) + 0.5) % 1.0 - 0.5) < width
+    return {"crest": near(0.25), "trough": near(0.75), "zero_up": near(0.0), "zero_down": near(0.5)}
+
+
+def harmonic_1x(x, y, wavelength, length):
+    """Complex 1x component of y(x) on the ring: y1 = W sin(kx + phi); returns (W, phi in degrees)."""
+    k = 2 * np.pi * int(round(length / wavelength)) / length
+    y = np.asarray(y) - np.mean(y)
+    s = 2 * np.mean(y * np.sin(k * np.asarray(x)))
+    c = 2 * np.mean(y * np.cos(k * np.asarray(x)))
+    return float(np.hypot(s, c)), float(np.degrees(np.arctan2(c, s)))
+
+
+def growth_figures(x, profile_initial, profile_final, wavelength) -> dict:
+    """What decides growth after an evolution (paper Figs. 12-13), from the profile of one rail (m):
+    the roughness component at the roughness wavenumber before and after (m) and its change (m, %);
+    the mean wear at the crests and at the troughs (+-lambda/16) and their ratio; the largest and
+    the mean wear; the 1x wear's phase against the roughness (180 deg: at the troughs, growth)."""
+    x = np.asarray(x)
+    length = float(x[1] - x[0]) * x.size
+    wear = -(np.asarray(profile_final) - np.asarray(profile_initial))
+    win = phase_windows(x, wavelength)
+    a0 = harmonic_content(x, profile_initial, wavelength, length)[0]
+    a1 = harmonic_content(x, profile_final, wavelength, length)[0]
+    crest, trough = float(wear[win["crest"]].mean()), float(wear[win["trough"]].mean())
+    w1, phi = harmonic_1x(x, wear, wavelength, length)
+    return {"roughness_1x_initial_m": a0, "roughness_1x_final_m": a1, "roughness_1x_change_m": a1 - a0,
+            "roughness_1x_change_percent": 100.0 * (a1 / a0 - 1.0) if a0 > 0 else float("nan"),
+            "wear_at_crests_m": crest, "wear_at_troughs_m": trough,
+            "troughs_over_crests": trough / crest if crest > 0 else float("inf"),
+            "max_wear_m": float(wear.max()), "mean_wear_m": float(wear.mean()),
+            "wear_1x_m": w1, "wear_1x_phase_deg": phi}
+
+
 def crest_trough_wear(result, wavelength, rail=0):
     """Mean wear depth at the crests, troughs and zero crossings of the roughness (+-lambda/16 windows)."""
-    x = result.wear_x
-    phase = np.mod(x / wavelength, 1.0)
     w = result.wear_along(rail)
-    def near(p):
-        d = np.abs(((phase - p) + 0.5) % 1.0 - 0.5)
-        return float(w[d < 1 / 16].mean())
-    return {"crest": near(0.25), "trough": near(0.75), "zero_up": near(0.0), "zero_down": near(0.5)}
+    return {k: float(w[m].mean()) for k, m in phase_windows(result.wear_x, wavelength).items()}
 
 
 @dataclass
@@ -116,6 +151,9 @@ def reproduce(evolution_simulations: int = 0, factor: float = 1000.0, progress=N
             a1, a2 = harmonic_content(res.wear_x, res.wear_along(0), c["wavelength_m"], res.length)
             r[f"{model}/wear_mean_m"] = float(res.wear_along(0).mean())
             r[f"{model}/wear_max_m"] = float(res.wear_along(0).max())
+            r[f"{model}/wear_min_over_max"] = float(res.wear_along(0).min() / res.wear_along(0).max())
+            r[f"{model}/wear_1x_m"], r[f"{model}/wear_1x_phase_deg"] = harmonic_1x(
+                res.wear_x, res.wear_along(0), c["wavelength_m"], res.length)
             r[f"{model}/wear_harmonic_1x_m"] = a1
             r[f"{model}/wear_harmonic_2x_m"] = a2
             r[f"{model}/wear_2x_over_1x"] = a2 / a1 if a1 > 0 else float("inf")
@@ -137,24 +175,11 @@ def reproduce(evolution_simulations: int = 0, factor: float = 1000.0, progress=N
             t = time.perf_counter()
             ev = evolve(params, profile, evolution_simulations, factor, progress=progress, wheelset_model=ws)
             timings[f"{name}/evolution"] = time.perf_counter() - t
-            change = ev.profile_final[0] - ev.profile_initial[0]
-            c = CASES[name]
-            phase = np.mod(ev.x / c["wavelength_m"], 1.0)
-            crest = np.abs(((phase - 0.25) + 0.5) % 1 - 0.5) < 1 / 16
-            trough = np.abs(((phase - 0.75) + 0.5) % 1 - 0.5) < 1 / 16
-            evolution[name] = {"passages": ev.passages, "max_wear_m": float(-change.min()),
-                               "mean_wear_m": float(-change.mean()),
-                               "wear_at_crests_m": float(-change[crest].mean()),
-                               "wear_at_troughs_m": float(-change[trough].mean()),
-                               "roughness_1x_initial_m": harmonic_content(ev.x, ev.profile_initial[0], c["wavelength_m"], params_len(ev))[0],
-                               "roughness_1x_final_m": harmonic_content(ev.x, ev.profile_final[0], c["wavelength_m"], params_len(ev))[0],
-                               "elapsed_s": ev.elapsed_s}
+            lam = CASES[name]["wavelength_m"]
+            evolution[name] = {**growth_figures(ev.x, ev.profile_initial[0], ev.profile_final[0], lam),
+                               "passages": ev.passages, "elapsed_s": ev.elapsed_s}
             results[f"{name}/evolution"] = ev
     return PaperReproduction({k: v for k, v in results.items() if "evolution" not in k}, ratios, evolution, timings)
-
-
-def params_len(ev) -> float:
-    return float(ev.x[1] - ev.x[0]) * ev.x.size
 
 
 def main(argv=None) -> int:

@@ -9,8 +9,11 @@ import dataclasses
 from dataclasses import dataclass
 
 from corrcore.errors import InputError, check_range
+from corrcore.wheelset.model import DEFAULT_DAMPING_RATIO
 
 WHEELSET_MODELS = ("rotating", "nonrotating", "rigid")
+MAX_LEAD_IN = 40.0
+"""Largest lead-in, cyclic track lengths (also the cap of the automatic choice)."""
 
 
 @dataclass(frozen=True)
@@ -53,15 +56,23 @@ class SimulationParameters:
     dt             s       1e-5: time step of the explicit scheme (stable below ~5e-5 s with rail modes to
                            6 kHz; see corrcore.simulation.integrator). Halving it changes forces and wear
                            of the paper cases by < 0.05 % (docs/simulation.md).
-    lead_in        -       1.0: start-up length in cyclic track lengths run (and discarded) before the
+    lead_in        -       None: start-up length in cyclic track lengths run (and discarded) before the
                            recorded passage. The run starts from the static equilibrium on the rough
-                           rail; the lead-in lets the free response decay (the rigid and suspension
-                           transients are damped by creep in a few ms, the 1 % damped wheel modes in ~0.2 s).
+                           rail; the lead-in lets the free response decay. None = chosen from the
+                           damping: the time 3 / (zeta omega) in which a free wheelset mode of damping
+                           ratio zeta at the roughness excitation frequency omega decays to 5 %
+                           (:func:`lead_in_cycles`); 8 rings for simulation 1 at zeta = 0.1 %. A
+                           number forces it (0 = record from the static state).
     passages       -       1: recorded passages (wear summed over them).
     conicity       -       0.025: tread conicity gamma (1:40 conical tread, the usual new-wheel value);
                            tilts the contact normal, gives the kinematic spin creepage -+gamma/r0 and the
-                           rolling-radius difference.
-    wheelset_damping_ratio  0.01: modal damping of the flexible wheelset modes (the wheelset default).
+                           rolling-radius difference. The cone's steady spin is the operating point about
+                           which the roughness-frequency (1x) wear is linear; with a cylindrical tread
+                           (0) the 1x wear term vanishes and the wear falls at twice the roughness
+                           wavenumber (docs/simulation.md, "Tread").
+    wheelset_damping_ratio  0.001: modal damping of the flexible wheelset modes: the wheelset default
+                           (corrcore.wheelset.model.DEFAULT_DAMPING_RATIO, with its source), the same as
+                           the receptances the app shows.
     stress_stiffening       True: the centrifugal prestress stiffness of the wheelset module.
     rail_max_frequency_hz  Hz 6000: rail modes kept in the coupled run (the track's default); the rest
                            enter as the track's static residual flexibility, in series with the Hertz
@@ -74,24 +85,27 @@ class SimulationParameters:
     wear_half_width m      0.02.
     fastsim_grid   -       (nx, ny) of FASTSIM; None = the contact module's default.
     record_every   -       1: store every n-th step of the recorded passage.
-    journal_mass   kg      None: translational, non-rotating mass lumped at each journal (axlebox,
-                           bearing), added to the FE wheelset's mass matrix. None = Table 2: half the
-                           difference between 2700 kg and the FE model's mass
-                           (corrcore.simulation.coupled.table2_journal_mass; 616 kg per journal for the
-                           paper wheelset, whose FE model weighs 1467 kg; 0 for a generic solid that
-                           is not a wheelset). 0 = the FE model alone.
-                           Not matched: Table 2's moments of inertia (FE + journal masses: 136 kg m2
-                           about the axle against 169, ~2000 kg m2 about z against 493).
+    journal_mass   kg      0: translational, non-rotating mass lumped at each journal (axlebox,
+                           bearing), added to the FE wheelset's mass matrix. 0 (default) = the FE
+                           wheelset alone (1467 kg for the paper wheelset): the coupled run then has
+                           exactly the modes and crossings of the Campbell diagram and the receptances
+                           (Table 3 within 0.5 %, B-F and B-B within 0.3 km/h). Table 2's 2700 kg is
+                           not reached. "table2" = half the difference between 2700 kg and the FE
+                           model's mass (corrcore.simulation.coupled.table2_journal_mass: 616 kg per
+                           journal for the paper wheelset; 0 for a solid that is not a wheelset).
+                           That option DETUNES the wheelset: third bending 356 -> 313 Hz, first
+                           bending 102 -> 84 Hz at rest, so neither B-F nor B-B exists in the coupled
+                           run (docs/simulation.md, "Wheelset mass").
     """
 
     speed: float = 142.0 / 3.6
     wheelset_model: str = "rotating"
     static_load: float = 200e3
     dt: float = 1e-5
-    lead_in: float = 1.0
+    lead_in: float | None = None
     passages: int = 1
     conicity: float = 0.025
-    wheelset_damping_ratio: float = 0.01
+    wheelset_damping_ratio: float = DEFAULT_DAMPING_RATIO
     stress_stiffening: bool = True
     rail_max_frequency_hz: float = 6000.0
     friction: float = 0.3
@@ -102,7 +116,7 @@ class SimulationParameters:
     fastsim_grid: tuple | None = None
     record_every: int = 1
     suspension: PrimarySuspension = PrimarySuspension()
-    journal_mass: float | None = None
+    journal_mass: float | str = 0.0
 
     def __post_init__(self):
         check_range("speed", self.speed, 0.0, 150.0, low_open=True, unit="m/s")
@@ -110,7 +124,8 @@ class SimulationParameters:
             raise InputError(f"wheelset_model = {self.wheelset_model!r} is not one of {WHEELSET_MODELS}")
         check_range("static_load", self.static_load, 0.0, 2e6, low_open=True, unit="N")
         check_range("dt", self.dt, 1e-7, 5e-5, unit="s")
-        check_range("lead_in", self.lead_in, 0.0, 100.0)
+        if self.lead_in is not None:
+            check_range("lead_in", self.lead_in, 0.0, MAX_LEAD_IN)
         check_range("passages", self.passages, 1, 1000)
         check_range("conicity", self.conicity, 0.0, 0.5)
         check_range("wheelset_damping_ratio", self.wheelset_damping_ratio, 0.0, 1.0)
@@ -121,7 +136,9 @@ class SimulationParameters:
         check_range("wear_ny", self.wear_ny, 2, 1000)
         check_range("wear_half_width", self.wear_half_width, 1e-3, 0.1, unit="m")
         check_range("record_every", self.record_every, 1, 10000)
-        if self.journal_mass is not None:
+        if self.journal_mass != "table2":
+            if isinstance(self.journal_mass, str) or self.journal_mass is None:
+                raise InputError(f"journal_mass = {self.journal_mass!r} must be a mass in kg [0, 1e5] or 'table2'")
             check_range("journal_mass", self.journal_mass, 0.0, 1e5, unit="kg")
         object.__setattr__(self, "passages", int(self.passages))
         object.__setattr__(self, "wear_ny", int(self.wear_ny))

@@ -23,14 +23,28 @@ contact range of the linear kinematics (the static Hertz approach under 100 kN i
 deeper trough than that only means loss of contact; more than 1 mm is outside the model)."""
 
 
-def periodic_bays(wavelength: float, spacing: float = 0.6, max_bays: int = 60, tol: float = 1e-9) -> int:
-    """Smallest number of bays (>= 2) whose length n * spacing holds a whole number of wavelengths.
+MIN_BAYS = 8
+"""Fewest sleeper bays of a cyclic track in a coupled run. A ring of N bays carries only the Bloch
+waves of phase 2 pi j / N of the periodic track; below 8 bays the force and wear of a passage differ
+from the long-ring value by more than a few % (docs/simulation.md, "Ring length")."""
 
-    Raises InputError naming the wavelength when no n <= max_bays works (to a relative tolerance tol).
+
+def sleeper_spacing() -> float:
+    """The sleeper spacing of the Table 1 track, m (the one source: corrcore.track.Sleeper)."""
+    from corrcore.track import table1
+    return table1().sleeper.spacing
+
+
+def periodic_bays(wavelength: float, spacing: float | None = None, max_bays: int = 60, tol: float = 1e-9,
+                  min_bays: int = MIN_BAYS) -> int:
+    """Smallest number of bays (>= min_bays) whose length n * spacing holds a whole number of wavelengths.
+
+    ``spacing`` defaults to the Table 1 sleeper spacing. Raises InputError naming the wavelength when
+    no n <= max_bays works (to a relative tolerance tol).
     """
     lam = check_range("wavelength", wavelength, 0.0, None, low_open=True, unit="m")
-    d = check_range("spacing", spacing, 0.0, None, low_open=True, unit="m")
-    for n in range(2, int(max_bays) + 1):
+    d = check_range("spacing", sleeper_spacing() if spacing is None else spacing, 0.0, None, low_open=True, unit="m")
+    for n in range(int(min_bays), int(max_bays) + 1):
         ratio = n * d / lam
         if abs(ratio - round(ratio)) <= tol * ratio and round(ratio) >= 1:
             return n

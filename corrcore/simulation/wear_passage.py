@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corrcore.simulation import _kernels as KN
-from corrcore.simulation.integrator import Stepper, build
+from corrcore.simulation.integrator import Stepper, build, lead_in_cycles
 from corrcore.simulation.parameters import SimulationParameters
 
 
@@ -131,7 +131,7 @@ def simulate(params: SimulationParameters, profile, wheelset_model=None, track=N
     """Static equilibrium at x = 0, lead-in of params.lead_in cyclic lengths (discarded), then
     params.passages recorded passages on ``profile`` (a RailProfile on the track's cyclic length)."""
     st = stepper or build(params, profile, wheelset_model, track)
-    n_lead = int(round(params.lead_in * st.steps_per_passage))
+    n_lead = int(round(lead_in_cycles(params, st.profile, st.system.length) * st.steps_per_passage))
     if n_lead:
         st.run(n_lead, record_every=max(n_lead, 1))
     res = record_passage(st, params.passages, params.record_every)

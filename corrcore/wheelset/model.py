@@ -24,9 +24,14 @@ from corrcore.errors import InputError, check_range
 from corrcore.wheelset.modal_matrices import HarmonicBlock
 from corrcore.wheelset.modes import HarmonicModes
 
-DEFAULT_DAMPING_RATIO = 0.01
-"""Modal damping ratio of every elastic mode (1 %): steel wheelsets measure 0.1-2 % (axle bending
-near the top of that range, wheel modes near the bottom); rigid-body modes get none."""
+DEFAULT_DAMPING_RATIO = 0.001
+"""Modal damping ratio of every elastic mode (0.1 %); rigid-body modes get none. The paper gives no
+value. Railway wheel modes are very lightly damped: Thompson (Railway Noise and Vibration, Elsevier
+2009, ch. 5) uses modal damping ratios of about 1e-4 for the wheel's axial modes with n >= 2 nodal
+diameters and 1e-3 to 1e-2 for the n = 0 and n = 1 modes that involve the axle (measured on free
+wheelsets, before the rail adds its damping through the contact). 1e-3 is the one value for every mode
+within that range; the growth of the paper cases against 0.05 - 1 % is in docs/simulation.md. The
+coupled simulation, the receptances and the growth map all use this default."""
 
 
 @dataclass(frozen=True)
