@@ -39,7 +39,7 @@ BOUNDS = {"axle_radius": (0.07, 0.12), "hub_radius": (0.14, 0.22), "hub_width": 
           "rim_inner_radius": (0.40, 0.475), "rim_width": (0.12, 0.145)}
 
 
-def modal_targets(model, speeds_kmh=np.linspace(0, 300, 61)) -> dict:
+def modal_targets(model, speeds_kmh=np.linspace(0, 300, 601)) -> dict:
     """Table 3 frequencies (Hz) and the B-F / B-B crossings (km/h, Hz) of a built wheelset model."""
     system = model.system("rotating", damping_ratio=0.0)
     coords = system.coords
@@ -85,14 +85,22 @@ def _crossing(speeds, a, b):
     return (v, fb * v + fb0)
 
 
-def residuals(values: dict, speed_scale_kmh: float = 5.0) -> np.ndarray:
-    """Relative frequency errors, and crossing errors (speed / speed_scale, relative frequency)."""
-    res = [values[k] / f - 1 for k, f in TABLE3_HZ.items()]
+TABLE3_SCALE = 0.005
+"""Relative Table 3 error that weighs as much as CROSSING_SPEED_SCALE_KMH or CROSSING_FREQUENCY_SCALE_HZ."""
+CROSSING_SPEED_SCALE_KMH = 1.0
+CROSSING_FREQUENCY_SCALE_HZ = 0.25
+
+
+def residuals(values: dict) -> np.ndarray:
+    """Scaled misfits: Table 3 relative errors / TABLE3_SCALE, crossing speed errors / 1 km/h and
+    crossing frequency errors / 0.25 Hz. The crossings weigh this much because they are what the
+    coupled simulation excites (paper section 4): the B-F and B-B cases are defined by them."""
+    res = [(values[k] / f - 1) / TABLE3_SCALE for k, f in TABLE3_HZ.items()]
     for key, (v, f) in CROSSINGS.items():
         vv, ff = values[key]
         if not np.isfinite(vv):
             vv, ff = 1000.0, 0.0
-        res += [0.02 * (vv - v) / speed_scale_kmh, ff / f - 1]
+        res += [(vv - v) / CROSSING_SPEED_SCALE_KMH, (ff - f) / CROSSING_FREQUENCY_SCALE_HZ]
     return np.array(res)
 
 
@@ -127,8 +135,9 @@ def fit(base: WheelsetGeometry | None = None, element_size: float = 0.03, f_max_
             return np.full(len(TABLE3_HZ) + 2 * len(CROSSINGS), 1.0)
         r = residuals(vals)
         if verbose:
-            print(f"  cost {0.5 * r @ r:.3e}  max |df/f| {np.max(np.abs(r[:7])):.3f}  "
-                  f"B-F {vals['B-F'][0]:.0f} km/h  B-B {vals['B-B'][0]:.0f} km/h", flush=True)
+            print(f"  cost {0.5 * r @ r:.3e}  max |df/f| {TABLE3_SCALE * np.max(np.abs(r[:7])):.4f}  "
+                  f"B-F {vals['B-F'][0]:.2f} km/h {vals['B-F'][1]:.2f} Hz  "
+                  f"B-B {vals['B-B'][0]:.2f} km/h {vals['B-B'][1]:.2f} Hz", flush=True)
         return r
 
     z0 = np.clip((x0 - lo) / (hi - lo), 0, 1)
@@ -152,12 +161,19 @@ def calibration_record(geom: WheelsetGeometry, element_size: float, f_max_hz: fl
 
 
 def main(argv=None) -> int:
+    """Fit and rewrite the stored record. ``--from-scratch``: coarse then fine fit from a plausible
+    start; default: refine the stored parameters on the production mesh (h = 0.02 m, 2 kHz)."""
+    argv = sys.argv[1:] if argv is None else argv
     t0 = time.time()
-    # A plausible start (heavier axle and web than the class defaults), then coarse and fine fits.
-    start = dataclasses.replace(WheelsetGeometry(), axle_radius=0.10, seat_radius=0.11, hub_radius=0.18,
-                                web_thickness=0.05, rim_inner_radius=0.43)
-    coarse = fit(start, element_size=0.03, f_max_hz=1200.0, max_nfev=150)
-    fine = fit(coarse, element_size=0.02, f_max_hz=2000.0, max_nfev=25)
+    if "--from-scratch" in argv:
+        # A plausible start (heavier axle and web than the class defaults), then coarse and fine fits.
+        start = dataclasses.replace(WheelsetGeometry(), axle_radius=0.10, seat_radius=0.11, hub_radius=0.18,
+                                    web_thickness=0.05, rim_inner_radius=0.43)
+        coarse = fit(start, element_size=0.03, f_max_hz=1200.0, max_nfev=150)
+    else:
+        from corrcore.wheelset.presets import paper_wheelset
+        coarse = paper_wheelset()
+    fine = fit(coarse, element_size=0.02, f_max_hz=2000.0, max_nfev=40)
     record = calibration_record(fine, 0.02, 2000.0)
     path = pathlib.Path(__file__).resolve().parents[1] / "data" / "paper_wheelset.json"
     path.write_text(json.dumps(record, indent=2) + "\n")
