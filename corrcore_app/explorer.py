@@ -18,6 +18,8 @@ from collections import OrderedDict
 import panel as pn
 import param
 
+from corrcore.wheelset.model import DEFAULT_DAMPING_RATIO
+
 from corrcore.errors import InputError
 from corrcore_app import compute as C
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
@@ -57,7 +59,8 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
     sleeper_spacing_m = param.Number(0.6, bounds=(0.4, 0.9), step=0.01, label="Sleeper spacing (m)")
     sleeper_mass_kg = param.Number(324.0, bounds=(100.0, 600.0), step=2.0, label="Sleeper mass (kg)")
     model_kind = param.Selector(objects=list(C.MODEL_KINDS), default="rotating flexible", label="Wheelset model")
-    damping_percent = param.Number(1.0, bounds=(0.0, 10.0), step=0.1, label="Modal damping (% of critical)")
+    damping_percent = param.Number(100 * DEFAULT_DAMPING_RATIO, bounds=(0.0, 5.0), step=0.01,
+                                   label="Modal damping (% of critical)")
     stress_stiffening = param.Boolean(True, label="Stress stiffening (off: paper eq. 39 as printed)")
     geometry = param.Selector(objects=list(C.PRESETS), default="paper", label="Geometry")
     uploaded = param.Dict(default=None, precedence=-1, doc="uploaded geometry (JSON form)")
@@ -115,6 +118,8 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
         self._wear_progress = pn.indicators.Progress(value=0, max=100, visible=False, sizing_mode="stretch_width",
                                                      css_classes=["corrcore-wear-progress"])
         self._wear_status = pn.pane.Markdown("", css_classes=["corrcore-wear-status"])
+        self._wear_growth = pn.pane.Markdown("", css_classes=["corrcore-wear-growth"], sizing_mode="stretch_width")
+        self.case_growth: dict = {}          # paper-case label -> growth figures of its last finished run
         self.param.watch(self._update_wheelset, ["geometry", "uploaded", "model_kind", "stress_stiffening"])
         self.param.watch(self._update_speed, ["speed_kmh"])
         self.param.watch(self._update_damping, ["damping_percent"])

@@ -106,6 +106,7 @@ class ExplorerLayout:
                                  "runs in a separate process): contact forces over two sleeper bays, wear depth "
                                  "after one passage, railhead profile as the passages accumulate."),
                 pn.Row(self._wear_button, self._wear_cancel), self._wear_progress, self._wear_status,
+                self._wear_growth,
                 pn.Row(*[pn.pane.Bokeh(f, sizing_mode="stretch_width") for f in self.wear.force_figures],
                        sizing_mode="stretch_width"),
                 pn.Row(pn.pane.Bokeh(self.wear.wear_figure, sizing_mode="stretch_width"),

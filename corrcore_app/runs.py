@@ -81,6 +81,8 @@ class ExplorerRuns:
         total = total_steps(inputs)
         self.wear_results = []
         profiles: list = []
+        case = self.paper_case()
+        seen: dict = {}
         self._ui(self._wear_started)
 
         def on_step(done, total_, part):
@@ -88,13 +90,17 @@ class ExplorerRuns:
             self.wear_results.append(part)
             if kind == "profile":
                 profiles.append(data)
-            self._ui(self._wear_step, done, total_, kind, data, list(profiles))
+            if kind in ("passage", "profile"):
+                seen[kind] = data
+            self._ui(self._wear_step, done, total_, kind, data, list(profiles), dict(seen))
         results, message = [], ""
         try:
             results = await self.wear_runner.run(inputs, lambda: wear_steps(inputs, self.wear_runner.cancelled),
                                                  total, on_step)
             message = (f"Done: {inputs.simulations} simulations x {inputs.factor:g} = "
                        f"{inputs.simulations * inputs.factor:g} passages.")
+            if case and "profile" in seen and "passage" in seen:
+                self.case_growth[case] = {"growth": seen["profile"]["growth"], "passage": seen["passage"]}
         except Cancelled:
             message = f"Cancelled after {len(profiles)} of {inputs.simulations} simulations."
         except Exception as exc:
@@ -105,11 +111,21 @@ class ExplorerRuns:
 
     def _wear_started(self) -> None:
         self.wear.clear()
+        self._wear_growth.object = ""
         self._wear_progress.visible, self._wear_progress.value = True, 0
-        self._wear_status.object = "Running: building the coupled model (a few seconds) ..."
+        self._wear_status.object = ("Running: building the coupled model and letting it settle over the lead-in "
+                                    "(3 / (zeta omega): 10 - 20 s for the paper cases) ...")
         self._wear_button.disabled, self._wear_cancel.disabled = True, False
 
-    def _wear_step(self, done, total, kind, data, profiles) -> None:
+    def paper_case(self) -> str | None:
+        """The paper case (a key of CASES) the operating point is, or None."""
+        from corrcore_app.layout import CASES
+        for name, (wavelength_cm, speed_kmh) in CASES.items():
+            if abs(self.wavelength_cm - wavelength_cm) < 1e-9 and abs(self.speed_kmh - speed_kmh) < 1e-9:
+                return name
+        return None
+
+    def _wear_step(self, done, total, kind, data, profiles, seen=None) -> None:
         self._wear_progress.value = int(100 * done / total)
         if kind in ("forces", "rigid"):
             self.wear.set_forces(data, rigid=(kind == "rigid"))
@@ -120,9 +136,15 @@ class ExplorerRuns:
             self.wear.set_profiles(profiles)
             self._wear_status.object = (f"Running: simulation {data['k']} of {data['total']} "
                                         f"({data['passages']:g} passages)")
+            from corrcore_app.wear import growth_text
+            self._wear_growth.object = growth_text(data["growth"], data["passages"], (seen or {}).get("passage"))
 
     def _wear_finished(self, message: str) -> None:
+        from corrcore_app.wear import comparison_text
         self._wear_status.object = message
+        comparison = comparison_text(self.case_growth)
+        if comparison and comparison not in self._wear_growth.object:
+            self._wear_growth.object = (self._wear_growth.object + "\n\n" + comparison).strip()
         self._wear_button.disabled, self._wear_cancel.disabled = False, True
 
     def cancel_study(self, *events) -> None:

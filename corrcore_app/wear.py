@@ -65,6 +65,7 @@ def _worker(inputs: WearInputs, out) -> None:
     """Runs in the subprocess: simulate, simulate rigid, evolve; every piece goes to ``out``."""
     try:
         from corrcore.simulation.evolution import evolve
+        from corrcore.simulation.paper_cases import growth_figures
         from corrcore.simulation.parameters import SimulationParameters
         from corrcore.simulation.roughness import sinusoid
         from corrcore.simulation.wear_passage import simulate
@@ -86,12 +87,14 @@ def _worker(inputs: WearInputs, out) -> None:
             rigid = simulate(params.replace(wheelset_model="rigid"), profile, model, track)
             out.put(("rigid", _forces(rigid, spacing)))
         out.put(("passage", {"x": first.wear_x, "wear": first.wear_along(0), "roughness": profile.height[0],
-                             "spacing": spacing}))
+                             "spacing": spacing, **passage_figures(first, inputs.wavelength_m)}))
 
         def progress(k, total, result):
             out.put(("profile", {"k": k, "total": total, "x": result.x, "spacing": spacing,
                                  "change": result.profile_final[0] - result.profile_initial[0],
-                                 "passages": k * inputs.factor}))
+                                 "passages": k * inputs.factor,
+                                 "growth": growth_figures(result.x, result.profile_initial[0],
+                                                          result.profile_final[0], inputs.wavelength_m)}))
             return True
         evolve(params, profile, inputs.simulations, inputs.factor, progress=progress, keep_history=False,
                wheelset_model=model, track=track)
@@ -99,6 +102,46 @@ def _worker(inputs: WearInputs, out) -> None:
     except BaseException as exc:  # reported to the session; the process ends here anyway
         from corrcore.errors import InputError
         out.put(("error", (isinstance(exc, InputError), f"{type(exc).__name__}: {exc}")))
+
+
+def passage_figures(result, wavelength) -> dict:
+    """Figures of one passage's wear along rail 0 (m): min, max, and the 1x component W, phi (deg)."""
+    from corrcore.simulation.paper_cases import harmonic_1x
+    w = result.wear_along(0)
+    w1, phi = harmonic_1x(result.wear_x, w, wavelength, result.length)
+    return {"wear_min_m": float(w.min()), "wear_max_m": float(w.max()), "wear_mean_m": float(w.mean()),
+            "wear_1x_m": w1, "wear_1x_phase_deg": phi}
+
+
+def growth_text(growth: dict, passages: float, passage: dict | None = None) -> str:
+    """The wear panel's verdict (Markdown): the roughness component's change (um and %), wear at
+    troughs against crests, and whether the roughness grows (paper Figs. 12-13)."""
+    a0, a1 = growth["roughness_1x_initial_m"] * 1e6, growth["roughness_1x_final_m"] * 1e6
+    crest, trough = growth["wear_at_crests_m"] * 1e6, growth["wear_at_troughs_m"] * 1e6
+    change = growth["roughness_1x_change_percent"]
+    verdict = ("**grows**: the wear is deeper at the troughs" if a1 > a0 else
+               "**decays**: the wear is deeper at the crests" if a1 < a0 else "is unchanged")
+    lines = [f"After {passages:,.0f} passages the roughness {verdict}. Roughness component at its wavelength: "
+             f"{a0:.2f} -> {a1:.3f} um ({a1 - a0:+.3f} um, {change:+.2f} %). Mean wear at the troughs "
+             f"{trough:.2f} um, at the crests {crest:.2f} um (troughs / crests {growth['troughs_over_crests']:.2f})."]
+    if passage:
+        lines.append(f"One passage: wear {passage['wear_min_m'] * 1e9:.4f} - {passage['wear_max_m'] * 1e9:.4f} nm "
+                     f"(min / max {passage['wear_min_m'] / passage['wear_max_m']:.2f}).")
+    return " ".join(lines)
+
+
+def comparison_text(case_growth: dict) -> str:
+    """B-F against B-B when both paper cases have been run in this session (paper: B-F relevant,
+    B-B negligible; B-F wears about 5 x B-B per passage, Figs. 10-13)."""
+    bf = next((v for k, v in case_growth.items() if k.startswith("B-F")), None)
+    bb = next((v for k, v in case_growth.items() if k.startswith("B-B")), None)
+    if not (bf and bb):
+        return ""
+    ratio = bf["passage"]["wear_mean_m"] / bb["passage"]["wear_mean_m"]
+    return (f"**B-F against B-B** (paper: B-F relevant, B-B negligible; B-F wear about 5 x B-B): roughness "
+            f"component {bf['growth']['roughness_1x_change_percent']:+.2f} % against "
+            f"{bb['growth']['roughness_1x_change_percent']:+.2f} %; mean wear per passage B-F / B-B = {ratio:.2f} "
+            "(docs/simulation.md explains why it is not 5).")
 
 
 def total_steps(inputs: WearInputs) -> int:

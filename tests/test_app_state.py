@@ -195,6 +195,21 @@ def test_wear_run_in_the_background(app):
     assert np.max(app.wear.passage.data["wear"]) > 0
     assert len(app.wear.profiles.data["xs"]) == 1
     assert app.wear_runner.cached(app.wear_inputs()) is results
+    # the verdict a user needs: the roughness component's change and troughs against crests
+    text = app._wear_growth.object
+    assert "Roughness component at its wavelength: 100.00 ->" in text and "troughs / crests" in text
+    assert list(app.case_growth) == ["B-F: 0.11 m at 142 km/h"]
+
+
+@pytest.mark.slow
+def test_wear_panel_compares_the_two_paper_cases(app):
+    """Once both paper cases have run, the wear panel shows B-F against B-B (paper Figs. 10-13)."""
+    for wavelength, speed in ((11.0, 142.0), (15.6, 198.0)):
+        app.param.update(wavelength_cm=wavelength, speed_kmh=speed, n_simulations=1, wear_factor=1000.0)
+        asyncio.run(app.run_wear())
+        assert app.error == ""
+    assert len(app.case_growth) == 2
+    assert "B-F against B-B" in app._wear_growth.object and "mean wear per passage B-F / B-B" in app._wear_growth.object
 
 
 def test_wear_run_refuses_a_non_periodic_roughness(app):
