@@ -14,7 +14,7 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 
-from corrcore.errors import InputError, check_range
+from corrcore.errors import InputError, check_range, read_json_file
 
 
 def _positive(obj, names, *, allow_zero=()):
@@ -277,8 +277,8 @@ class TrackParameters:
 
     @classmethod
     def load(cls, path) -> "TrackParameters":
-        with open(path, encoding="utf-8") as fh:
-            return cls.from_dict(json.load(fh))
+        """Read a JSON file (a regular file of at most 1 MiB: corrcore.errors.read_json_file)."""
+        return cls.from_dict(read_json_file(path, "track parameters file"))
 
 
 def table1(n_bays: int = 11, **changes) -> TrackParameters:
