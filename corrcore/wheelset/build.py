@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 
 import numpy as np
 
-from corrcore.errors import check_range
+from corrcore.errors import InputError, check_integer, check_range, check_work
 from corrcore.wheelset.assembly import HarmonicFE
 from corrcore.wheelset.geometry import SolidGeometry
-from corrcore.wheelset.mesh import build_mesh
+from corrcore.wheelset.mesh import MeshEstimate, build_mesh, estimate_mesh
 from corrcore.wheelset.modal_matrices import HarmonicBlock, block_n, block_n0, stress_stiffening_block
 from corrcore.wheelset.model import Coordinates, RotatingModel
-from corrcore.wheelset.modes import solve_free_modes
+from corrcore.wheelset.modes import MAX_HARMONIC, solve_free_modes
 from corrcore.wheelset.naming import name_modes
 from corrcore.wheelset.prestress import centrifugal_stress, geometric_stiffness
 
@@ -23,6 +24,44 @@ DEFAULT_ELEMENT_SIZE = 0.02
 DEFAULT_F_MAX_HZ = 2000.0
 """Default modal truncation, Hz: all modes up to 2 kHz (about 5 times the paper's 400 Hz band)."""
 
+MAX_F_MAX_HZ = 10_000.0
+"""Highest modal truncation, Hz (25 times the paper's band; the paper wheelset at h = 20 mm: 335
+coordinates, 60 s, 0.4 GB). See docs/limits.md."""
+
+MAX_ELEMENT_HZ = 4e7
+"""Budget of elements x f_max, Hz: the solve time grows with both (11 768 elements at 2 kHz, the
+paper wheelset at h = 5 mm, is 2.4e7 and takes 75 s). See docs/limits.md."""
+
+MIN_WAVELENGTH_ELEMENTS = 2.0
+"""The shear wavelength at f_max must span at least this many elements, or the modes near f_max
+are not resolved by the mesh (and there are very many of them)."""
+
+
+def estimate_build(geometry: SolidGeometry, element_size: float = DEFAULT_ELEMENT_SIZE,
+                   f_max_hz: float = DEFAULT_F_MAX_HZ, n_max: int | None = None, *,
+                   names: tuple[str, str] = ("element_size", "f_max_hz")) -> MeshEstimate:
+    """Check the cost of :func:`build_model` before any allocation; InputError above a limit.
+
+    element_size in m, f_max_hz in Hz; ``names`` are the parameters named in the messages (the CLI
+    passes its flags). Returns the mesh estimate (exact element count).
+    """
+    h_name, f_name = names
+    f = check_range(f_name, f_max_hz, 0.0, MAX_F_MAX_HZ, low_open=True, unit="Hz")
+    if n_max is not None:
+        check_integer("n_max", n_max, 0, MAX_HARMONIC)
+    est = estimate_mesh(geometry, element_size, name=h_name)
+    check_work(f"{h_name} = {element_size:g} m with {f_name} = {f:g} Hz", "elements x f_max (Hz)",
+               est.n_elements * f, MAX_ELEMENT_HZ,
+               f"a coarser mesh or a lower {f_name} (at most {MAX_ELEMENT_HZ / est.n_elements:.0f} Hz "
+               f"for {est.n_elements} elements)")
+    mat = geometry.material
+    wavelength = math.sqrt(mat.shear_modulus / mat.density) / f
+    if wavelength < MIN_WAVELENGTH_ELEMENTS * element_size:
+        raise InputError(f"{f_name} = {f:g} Hz: the shear wavelength there, {wavelength:.3g} m, spans fewer "
+                         f"than {MIN_WAVELENGTH_ELEMENTS:g} elements of {h_name} = {element_size:g} m; lower "
+                         f"{f_name} or refine the mesh (docs/limits.md)")
+    return est
+
 
 def build_model(geometry: SolidGeometry, element_size: float = DEFAULT_ELEMENT_SIZE,
                 f_max_hz: float = DEFAULT_F_MAX_HZ, n_max: int | None = None) -> RotatingModel:
@@ -30,9 +69,10 @@ def build_model(geometry: SolidGeometry, element_size: float = DEFAULT_ELEMENT_S
 
     element_size: largest element edge, m. n_max: highest harmonic (default: while modes remain
     below f_max). The stress stiffening K_sigma is always computed; choose the form with
-    ``RotatingModel.system(stress_stiffening=...)``.
+    ``RotatingModel.system(stress_stiffening=...)``. The cost is checked first
+    (:func:`estimate_build`, limits in docs/limits.md): too large a model is refused up front.
     """
-    check_range("f_max_hz", f_max_hz, 0.0, 1e5, low_open=True, unit="Hz")
+    estimate_build(geometry, element_size, f_max_hz, n_max)
     t0 = time.perf_counter()
     mesh = build_mesh(geometry, element_size)
     fe = HarmonicFE(mesh)

@@ -23,7 +23,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from corrcore.errors import InputError, check_range
+from corrcore.errors import MAX_INPUT_FILE_BYTES, InputError, check_range, parse_json_text, read_json_file, short
+
+
+MIN_SHEAR_WAVE_SPEED, MAX_SHEAR_WAVE_SPEED = 10.0, 20_000.0
+"""Bounds of a material's shear wave speed sqrt(G / rho), m/s (steel: 3200 m/s; docs/limits.md)."""
+
+MAX_RECTANGLES = 500
+"""Most rectangles of a solid's meridional section (the paper wheelset has 11; docs/limits.md)."""
+
+MAX_CONTACTS = 16
+"""Most contact positions ``contact_y`` of a solid (a wheelset has 2)."""
 
 
 @dataclass(frozen=True)
@@ -42,6 +52,11 @@ class Material:
         check_range("material.youngs_modulus", self.youngs_modulus, 1e6, 1e13, unit="Pa")
         check_range("material.poisson_ratio", self.poisson_ratio, 0.0, 0.49)
         check_range("material.density", self.density, 1.0, 1e5, unit="kg/m3")
+        c_s = (self.shear_modulus / self.density) ** 0.5
+        if not MIN_SHEAR_WAVE_SPEED <= c_s <= MAX_SHEAR_WAVE_SPEED:
+            raise InputError(f"material: shear wave speed sqrt(G / density) = {c_s:.3g} m/s is outside the "
+                             f"valid range [{MIN_SHEAR_WAVE_SPEED:g}, {MAX_SHEAR_WAVE_SPEED:g}] m/s "
+                             "(soft rubber to beryllium; docs/limits.md)")
 
     @property
     def shear_modulus(self) -> float:
@@ -93,10 +108,14 @@ class SolidGeometry:
     def __post_init__(self):
         if len(self.rectangles) == 0:
             raise InputError("rectangles is empty: a geometry needs at least one rectangle")
+        if len(self.rectangles) > MAX_RECTANGLES:
+            raise InputError(f"rectangles has {len(self.rectangles)} entries, more than the limit of "
+                             f"{MAX_RECTANGLES} (docs/limits.md)")
         if self.rolling_radius is not None:
             check_range("rolling_radius", self.rolling_radius, 0.0, 100.0, low_open=True, unit="m")
-        if self.contact_y is not None and len(self.contact_y) == 0:
-            raise InputError("contact_y is empty: give one or more axial positions in m")
+        if self.contact_y is not None and not 1 <= len(self.contact_y) <= MAX_CONTACTS:
+            raise InputError(f"contact_y has {len(self.contact_y)} entries: give 1 to {MAX_CONTACTS} axial "
+                             "positions in m")
         if self.kind not in ("generic", "wheelset"):
             raise InputError(f"kind = {self.kind!r} must be 'generic' or 'wheelset'")
 
@@ -149,55 +168,86 @@ class SolidGeometry:
         pathlib.Path(path).write_text(json.dumps(self.to_dict(), indent=2))
 
 
-def geometry_from_dict(data: dict) -> SolidGeometry:
-    """Build a :class:`SolidGeometry` from the JSON form documented in this module."""
-    if not isinstance(data, dict):
-        raise InputError("geometry file must hold a JSON object with 'rectangles' and 'material'")
-    rects = data.get("rectangles")
+def _number(name: str, value) -> float:
+    """A JSON number as float; InputError for strings, booleans, null, lists and objects."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"geometry {name} = {short(value)} is not a number")
+    return check_range(f"geometry {name}", value)
+
+
+def _rectangles(rects) -> tuple[Rectangle, ...]:
     if not isinstance(rects, list) or not rects:
         raise InputError("geometry 'rectangles' must be a non-empty list of {y_min, y_max, r_min, r_max}")
+    if len(rects) > MAX_RECTANGLES:
+        raise InputError(f"geometry 'rectangles' has {len(rects)} entries, more than the limit of "
+                         f"{MAX_RECTANGLES} (docs/limits.md)")
     keys = ("y_min", "y_max", "r_min", "r_max")
-    rectangles = []
+    out = []
     for i, rc in enumerate(rects):
         if not isinstance(rc, dict) or any(k not in rc for k in keys):
             raise InputError(f"geometry rectangles[{i}] must have the keys {', '.join(keys)} (m)")
+        values = [_number(f"rectangles[{i}].{k}", rc[k]) for k in keys]
         try:
-            rectangles.append(Rectangle(*(float(rc[k]) for k in keys)))
-        except (TypeError, ValueError) as exc:
-            if isinstance(exc, InputError):
-                raise InputError(f"rectangles[{i}]: {exc}") from None
-            raise InputError(f"geometry rectangles[{i}] has a value that is not a number") from None
-    mat = data.get("material", {})
+            out.append(Rectangle(*values))
+        except InputError as exc:
+            raise InputError(f"geometry rectangles[{i}]: {exc}") from None
+    return tuple(out)
+
+
+def _material(mat) -> Material:
     if not isinstance(mat, dict):
         raise InputError("geometry 'material' must be an object {youngs_modulus, poisson_ratio, density}")
     unknown = set(mat) - {"youngs_modulus", "poisson_ratio", "density"}
     if unknown:
         raise InputError(f"geometry material has unknown keys {sorted(unknown)}; "
                          "allowed: youngs_modulus (Pa), poisson_ratio, density (kg/m3)")
-    material = Material(**{k: float(v) for k, v in mat.items()})
+    return Material(**{k: _number(f"material.{k}", v) for k, v in mat.items()})
+
+
+def geometry_from_dict(data: dict) -> SolidGeometry:
+    """Build a :class:`SolidGeometry` from the JSON form documented in this module.
+
+    Every value is checked: numbers must be JSON numbers (not strings or booleans), and at most
+    :data:`MAX_RECTANGLES` rectangles and :data:`MAX_CONTACTS` contact positions are accepted.
+    Raises :class:`InputError` naming the offending entry.
+    """
+    if not isinstance(data, dict):
+        raise InputError("geometry file must hold a JSON object with 'rectangles' and 'material'")
+    rectangles = _rectangles(data.get("rectangles"))
+    material = _material(data.get("material", {}))
     contact_y = data.get("contact_y")
     if contact_y is not None:
-        if not isinstance(contact_y, list):
-            raise InputError("geometry 'contact_y' must be a list of axial positions in m")
-        contact_y = tuple(float(v) for v in contact_y)
+        if not isinstance(contact_y, list) or not 1 <= len(contact_y) <= MAX_CONTACTS:
+            raise InputError(f"geometry 'contact_y' must be a list of 1 to {MAX_CONTACTS} axial positions in m")
+        contact_y = tuple(_number(f"contact_y[{i}]", v) for i, v in enumerate(contact_y))
     rolling_radius = data.get("rolling_radius")
-    geom = SolidGeometry(tuple(rectangles), material,
-                         None if rolling_radius is None else float(rolling_radius),
-                         contact_y, data.get("kind", "generic"))
+    if rolling_radius is not None:
+        rolling_radius = _number("rolling_radius", rolling_radius)
+    kind = data.get("kind", "generic")
+    if not isinstance(kind, str):
+        raise InputError(f"geometry kind = {short(kind)} must be 'generic' or 'wheelset'")
+    geom = SolidGeometry(rectangles, material, rolling_radius, contact_y, kind)
     geom.contact_points()  # validates the contact positions
     return geom
 
 
+def geometry_from_text(text: str | bytes, what: str = "the geometry") -> SolidGeometry:
+    """Parse and validate geometry JSON text (an upload); InputError for anything else.
+
+    Refuses empty text, text above :data:`corrcore.errors.MAX_INPUT_FILE_BYTES`, bytes that are not
+    UTF-8, deeply nested JSON, NaN / Infinity and every malformed entry (:func:`geometry_from_dict`).
+    """
+    if text is None:
+        raise InputError(f"{what} is empty: expected a JSON object")
+    if len(text) > MAX_INPUT_FILE_BYTES:
+        raise InputError(f"{what} has {len(text):,} bytes, more than the limit of {MAX_INPUT_FILE_BYTES:,} "
+                         "(docs/limits.md)")
+    return geometry_from_dict(parse_json_text(text, what))
+
+
 def load_geometry(path) -> SolidGeometry:
-    """Read a geometry JSON file (format in the module docstring)."""
-    p = pathlib.Path(path)
-    if not p.is_file():
-        raise InputError(f"geometry file {str(path)!r} does not exist")
-    try:
-        data = json.loads(p.read_text())
-    except json.JSONDecodeError as exc:
-        raise InputError(f"geometry file {str(path)!r} is not valid JSON: {exc}") from None
-    return geometry_from_dict(data)
+    """Read a geometry JSON file (format in the module docstring): a regular file of at most 1 MiB."""
+    return geometry_from_dict(read_json_file(path, "geometry file"))
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from corrcore.errors import InputError, check_range
+from corrcore.errors import InputError, check_range, check_work
 from corrcore.wheelset.elements import Q9_LOCAL, shape_functions
 from corrcore.wheelset.geometry import SolidGeometry
 
@@ -124,20 +124,85 @@ class MeridionalMesh:
         return edges
 
 
-def build_mesh(geometry: SolidGeometry, element_size: float = 0.02) -> MeridionalMesh:
-    """Mesh ``geometry`` with Q9 elements no larger than ``element_size`` (m) in r and y.
+MAX_ELEMENTS = 20_000
+"""Most Q9 elements of a mesh. The paper wheelset at h = 5 mm has 11 768 (2.5 GB, 75 s to build with
+the default f_max on this machine); peak memory grows by about 0.2 MB per element (docs/limits.md)."""
 
-    Raises :class:`InputError` if the section falls apart into several pieces.
+MAX_GRID_CELLS = 2_000_000
+"""Most cells of the tensor grid (inside the solid or not): bounds the node-grid arrays (docs/limits.md)."""
+
+
+@dataclass(frozen=True)
+class MeshEstimate:
+    """Size of the mesh of a geometry, counted from its breakpoints before anything is allocated.
+
+    r_counts, y_counts: elements per breakpoint interval in r and y. block_inside: which breakpoint
+    blocks lie inside the solid. n_elements: exact element count. n_grid_cells: tensor-grid cells.
     """
-    check_range("element_size", element_size, 1e-4, 1.0, unit="m")
+
+    r_breaks: np.ndarray
+    y_breaks: np.ndarray
+    r_counts: np.ndarray
+    y_counts: np.ndarray
+    block_inside: np.ndarray | None
+    n_elements: int
+    n_grid_cells: int
+
+
+def _interval_counts(breaks: np.ndarray, size: float) -> np.ndarray:
+    """Elements per interval of ``breaks``: equal parts no longer than ``size`` (as :func:`_subdivide`)."""
+    return np.maximum(1, np.ceil(np.diff(breaks) / size - 1e-9)).astype(np.int64)
+
+
+def _block_inside(geometry: SolidGeometry, r_breaks: np.ndarray, y_breaks: np.ndarray) -> np.ndarray:
+    """(n_r blocks, n_y blocks) bool: breakpoint blocks whose centre lies in a rectangle.
+
+    Every rectangle edge is a breakpoint, so a block is wholly inside or outside; index ranges from
+    binary searches mark each rectangle's blocks without testing every block against every rectangle."""
+    rc = 0.5 * (r_breaks[:-1] + r_breaks[1:])
+    yc = 0.5 * (y_breaks[:-1] + y_breaks[1:])
+    inside = np.zeros((len(rc), len(yc)), bool)
+    for rect in geometry.rectangles:
+        i0, i1 = np.searchsorted(rc, rect.r_min, "left"), np.searchsorted(rc, rect.r_max, "right")
+        j0, j1 = np.searchsorted(yc, rect.y_min, "left"), np.searchsorted(yc, rect.y_max, "right")
+        inside[i0:i1, j0:j1] = True
+    return inside
+
+
+def estimate_mesh(geometry: SolidGeometry, element_size: float = 0.02, name: str = "element_size") -> MeshEstimate:
+    """Count the elements of :func:`build_mesh` (element size in m); InputError above the limits.
+
+    ``name`` is the parameter named in the message (the CLI passes ``--element-size``). Cost:
+    O(number of rectangles + breakpoint blocks); nothing of the size of the mesh is allocated.
+    """
+    h = check_range(name, element_size, 1e-4, 1.0, unit="m")
     rects = geometry.rectangles
     r_breaks = _unique_breaks([v for rc in rects for v in (rc.r_min, rc.r_max)])
     y_breaks = _unique_breaks([v for rc in rects for v in (rc.y_min, rc.y_max)])
-    r_edges = _subdivide(r_breaks, element_size)
-    y_edges = _subdivide(y_breaks, element_size)
+    r_counts, y_counts = _interval_counts(r_breaks, h), _interval_counts(y_breaks, h)
+    n_cells = int(r_counts.sum()) * int(y_counts.sum())
+    hint = "use a larger element size or a smaller solid"
+    param = f"meshing the geometry at {name} = {h:g} m"
+    check_work(param, "tensor-grid cells", n_cells, MAX_GRID_CELLS, hint)
+    inside = _block_inside(geometry, r_breaks, y_breaks)
+    n_el = int(r_counts @ inside.astype(np.int64) @ y_counts)
+    check_work(param, "FE elements", n_el, MAX_ELEMENTS, hint)
+    return MeshEstimate(r_breaks, y_breaks, r_counts, y_counts, inside, n_el, n_cells)
+
+
+def build_mesh(geometry: SolidGeometry, element_size: float = 0.02) -> MeridionalMesh:
+    """Mesh ``geometry`` with Q9 elements no larger than ``element_size`` (m) in r and y.
+
+    The size is estimated first (:func:`estimate_mesh`): a mesh above :data:`MAX_ELEMENTS` is
+    refused before it is allocated. Raises :class:`InputError` if the section falls apart into
+    several pieces.
+    """
+    est = estimate_mesh(geometry, element_size)
+    r_edges = _subdivide(est.r_breaks, element_size)
+    y_edges = _subdivide(est.y_breaks, element_size)
     rc = 0.5 * (r_edges[:-1] + r_edges[1:])
     yc = 0.5 * (y_edges[:-1] + y_edges[1:])
-    inside = geometry.contains(rc[:, None], yc[None, :])
+    inside = np.repeat(np.repeat(est.block_inside, est.r_counts, axis=0), est.y_counts, axis=1)
     cells = np.argwhere(inside)  # (i_r, i_y), sorted by i_r then i_y
 
     # Fine node grid: corners at even indices, mid-side and centre nodes at odd ones.

@@ -21,7 +21,15 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from corrcore.errors import InputError
 from corrcore.wheelset.assembly import HarmonicFE, axis_transformation
+
+MAX_HARMONIC = 100
+"""Highest circumferential harmonic solved (the paper wheelset at 10 kHz needs n <= 13)."""
+
+MAX_MODES_PER_FAMILY = 300
+"""Most modes of one harmonic and family below f_max (the paper wheelset at 10 kHz has at most 38).
+More means f_max is far above the solid's lowest frequencies: refused (docs/limits.md)."""
 
 # Families: "axial" (n = 0, U_r and U_y), "torsion" (n = 0, U_phi), "c" (n >= 1; "s" is its copy).
 FAMILY_COMPONENTS = {"axial": (0, 2), "torsion": (1,), "c": (0, 1, 2)}
@@ -95,25 +103,40 @@ def solve_harmonic(fe: HarmonicFE, n: int, family: str, omega_max: float,
     m_full = fe.mass(n)
     m_red = (t.T @ m_full @ t).tocsc()
     size = k_red.shape[0]
-    lu = spla.splu((k_red - shift * m_red).tocsc(), permc_spec="MMD_AT_PLUS_A")
-    op_inv = spla.LinearOperator((size, size), matvec=lu.solve, dtype=float)
-
     rigid = rigid_fields(fe, n, family)
     n_rigid = rigid.shape[1]
+    if size < n_rigid + 4:
+        raise InputError(f"harmonic {n} ({family}): the mesh has only {size} free DOFs; refine the mesh "
+                         "(a smaller element size)")
+    try:
+        lu = spla.splu((k_red - shift * m_red).tocsc(), permc_spec="MMD_AT_PLUS_A")
+    except RuntimeError as exc:   # "Factor is exactly singular": a degenerate solid
+        raise InputError(f"harmonic {n} ({family}): the FE matrices of this solid are singular ({exc}); "
+                         "the solid is degenerate (check for zero-thickness parts)") from None
+    op_inv = spla.LinearOperator((size, size), matvec=lu.solve, dtype=float)
+
     k = min(size - 2, n_rigid + 12)
     while True:
         ncv = min(size - 1, max(2 * k + 1, k + 32))
-        vals, vecs = spla.eigsh(k_red, k=k, M=m_red, sigma=shift, which="LM", OPinv=op_inv, tol=1e-12,
-                                ncv=ncv)
+        try:
+            vals, vecs = spla.eigsh(k_red, k=k, M=m_red, sigma=shift, which="LM", OPinv=op_inv, tol=1e-12,
+                                    ncv=ncv)
+        except spla.ArpackError as exc:
+            raise InputError(f"harmonic {n} ({family}): the eigensolver failed on this solid ({exc}); the "
+                             "solid or its material is degenerate") from None
         order = np.argsort(vals)
         vals, vecs = vals[order], vecs[:, order]
         if vals[-1] > omega_max ** 2 or k >= size - 2:
             break
-        k = min(size - 2, 2 * k)
+        if k >= n_rigid + MAX_MODES_PER_FAMILY:
+            raise InputError(f"f_max = {omega_max / 2 / np.pi:g} Hz: harmonic {n} ({family}) has more than "
+                             f"{MAX_MODES_PER_FAMILY} modes below it (docs/limits.md); lower f_max")
+        k = min(size - 2, 2 * k, n_rigid + MAX_MODES_PER_FAMILY)
     rigid_vals = vals[:n_rigid]
     if n_rigid and np.any(np.abs(rigid_vals) > (2 * np.pi * 1.0) ** 2):
-        raise RuntimeError(f"harmonic {n} {family}: expected {n_rigid} rigid-body modes, "
-                           f"got frequencies {np.sqrt(np.abs(rigid_vals)) / 2 / np.pi} Hz")
+        raise InputError(f"harmonic {n} ({family}): expected {n_rigid} rigid-body mode(s) at 0 Hz, got "
+                         f"{', '.join(f'{v:.3g}' for v in np.sqrt(np.abs(rigid_vals)) / 2 / np.pi)} Hz: the "
+                         "solid is too thin or its material too extreme for the FE model")
     elastic = (vals[n_rigid:] <= omega_max ** 2)
     omega = np.concatenate([np.zeros(n_rigid), np.sqrt(vals[n_rigid:][elastic])])
     shapes_el = t @ vecs[:, n_rigid:][:, elastic]
@@ -138,6 +161,9 @@ def solve_free_modes(fe: HarmonicFE, f_max_hz: float, n_max: int | None = None) 
     out = []
     n = 0
     while n_max is None or n <= n_max:
+        if n > MAX_HARMONIC:
+            raise InputError(f"f_max = {f_max_hz:g} Hz: harmonics above n = {MAX_HARMONIC} still have modes "
+                             "below it (docs/limits.md); lower f_max")
         found = 0
         for family in harmonic_families(n):
             hm = solve_harmonic(fe, n, family, omega_max)
