@@ -15,10 +15,17 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from corrcore.errors import InputError, check_range
-from corrcore.wheelset.model import ModalSystem, RotatingModel
+from corrcore.wheelset.model import MAX_RIM_SPEED, ModalSystem, RotatingModel, max_spin
 from corrcore.wheelset.spectrum import block_kind, block_roots
 
 KMH = 1 / 3.6  # m/s per km/h
+
+MAX_SPEEDS = 10_000
+"""Most speeds of one Campbell diagram (the app draws 151; paper Fig. 5 needs about 100). The paper
+wheelset takes about 2.6 s for 10 000 speeds; see docs/limits.md."""
+
+CHUNK_SPEEDS = 512
+"""Speeds whose eigenproblems are solved in one batch (bounds memory)."""
 
 
 @dataclass(frozen=True)
@@ -94,26 +101,53 @@ class CampbellResult:
                 "crossings": [c.to_dict() for c in self.crossings]}
 
 
+def _chunks(spins: np.ndarray, size: int = CHUNK_SPEEDS):
+    for start in range(0, len(spins), size):
+        yield start, spins[start:start + size]
+
+
 def _track_block(system: ModalSystem, b: int, spins: np.ndarray):
-    """Roots of block b followed across ``spins``: omega (n_speeds, k), initial W (m, k), k branches."""
+    """Roots of block b followed across ``spins``: omega (n_speeds, k), initial W (m, k), k branches.
+
+    The roots are computed :data:`CHUNK_SPEEDS` speeds at a time, so memory does not grow with the
+    number of speeds (only the tracked frequencies are kept)."""
     n, m = block_kind(system, b)
-    vals, vecs = block_roots(system, b, spins)
     keep = slice(m, 2 * m) if n == 0 else slice(0, 2 * m)   # n = 0: the +- pairs, keep the upper half
-    vals, vecs = vals[:, keep], vecs[:, :, keep]
-    k = vals.shape[1]
     scale = 2 * np.pi * 2.0  # rad/s: frequency misfit equivalent to a full loss of similarity
-    tracked = np.empty_like(vals)
-    tracked[0] = vals[0]
-    prev_vec, prev_val, prev2_val = vecs[0], vals[0], vals[0]
-    for s in range(1, len(spins)):
-        predicted = 2 * prev_val.real - prev2_val.real if s >= 2 else prev_val.real
-        overlap = np.abs(prev_vec.conj().T @ vecs[s])                     # (k_prev, k_new)
-        cost = (1 - overlap) + np.abs(vals[s].real[None, :] - predicted[:, None]) / scale
-        _, cols = linear_sum_assignment(cost)
-        prev2_val = prev_val
-        prev_val, prev_vec = vals[s][cols], vecs[s][:, cols]
-        tracked[s] = prev_val
-    return tracked, vecs[0], n, m
+    tracked = None
+    for start, chunk in _chunks(spins):
+        vals, vecs = block_roots(system, b, chunk)
+        vals, vecs = vals[:, keep], vecs[:, :, keep]
+        if tracked is None:
+            tracked = np.empty((len(spins), vals.shape[1]), complex)
+            tracked[0] = vals[0]
+            first_vec = vecs[0]
+            prev_vec, prev_val, prev2_val = vecs[0], vals[0], vals[0]
+        for c in range(1 if start == 0 else 0, len(chunk)):
+            s = start + c
+            predicted = 2 * prev_val.real - prev2_val.real if s >= 2 else prev_val.real
+            overlap = np.abs(prev_vec.conj().T @ vecs[c])                     # (k_prev, k_new)
+            cost = (1 - overlap) + np.abs(vals[c].real[None, :] - predicted[:, None]) / scale
+            _, cols = linear_sum_assignment(cost)
+            prev2_val = prev_val
+            prev_val, prev_vec = vals[c][cols], vecs[c][:, cols]
+            tracked[s] = prev_val
+    return tracked, first_vec, n, m
+
+
+def _speeds(model: RotatingModel, speeds_rad_s) -> np.ndarray:
+    """The spin speeds as a checked 1-D array (rad/s): 1 to MAX_SPEEDS finite, increasing values in
+    [0, max_spin(geometry)]."""
+    spins = np.atleast_1d(np.asarray(speeds_rad_s, float))
+    if spins.ndim != 1 or not 1 <= spins.size <= MAX_SPEEDS:
+        raise InputError(f"speeds: {spins.size} values; give 1 to {MAX_SPEEDS} spin speeds (docs/limits.md)")
+    top = max_spin(model.geometry)
+    if np.any(~np.isfinite(spins)) or np.any(spins < 0) or np.any(spins > top):
+        raise InputError(f"speeds must be finite and within [0, {top:.4g}] rad/s (rim speed up to "
+                         f"{MAX_RIM_SPEED / KMH:g} km/h; docs/limits.md); got {spins.min():g} .. {spins.max():g}")
+    if np.any(np.diff(spins) < 0):
+        raise InputError("speeds must be increasing")
+    return spins
 
 
 def campbell(model: RotatingModel, speeds_rad_s, f_max_hz: float | None = None,
@@ -123,11 +157,7 @@ def campbell(model: RotatingModel, speeds_rad_s, f_max_hz: float | None = None,
     f_max_hz bounds the zero-speed frequencies of the branches kept (default: the model's
     truncation). Rigid-body branches are included (they carry the nutation).
     """
-    spins = np.atleast_1d(np.asarray(speeds_rad_s, float))
-    if spins.size == 0 or np.any(~np.isfinite(spins)) or np.any(spins < 0):
-        raise InputError("speeds must be finite and >= 0 rad/s")
-    if np.any(np.diff(spins) < 0):
-        raise InputError("speeds must be increasing")
+    spins = _speeds(model, speeds_rad_s)
     f_max = model.f_max_hz if f_max_hz is None else check_range("fmax", f_max_hz, 0.0, None,
                                                                low_open=True, unit="Hz")
     system = model.system(model_kind, stress_stiffening=stress_stiffening, damping_ratio=0.0)

@@ -24,6 +24,17 @@ from corrcore.errors import InputError, check_range
 from corrcore.wheelset.modal_matrices import HarmonicBlock
 from corrcore.wheelset.modes import HarmonicModes
 
+MAX_RIM_SPEED = 1000 / 3.6
+"""Highest rim speed Omega r_outer, m/s (1000 km/h): there the hoop stress rho v^2 of a steel ring
+is 600 MPa, the yield stress of wheel steel, beyond which the linear prestressed model (eq. 39 with
+the stress stiffening) means nothing. See docs/limits.md."""
+
+
+def max_spin(geometry) -> float:
+    """Highest spin speed Omega the model supports, rad/s: MAX_RIM_SPEED / r_outer."""
+    return MAX_RIM_SPEED / geometry.r_outer
+
+
 DEFAULT_DAMPING_RATIO = 0.001
 """Modal damping ratio of every elastic mode (0.1 %); rigid-body modes get none. The paper gives no
 value. Railway wheel modes are very lightly damped: Thompson (Railway Noise and Vibration, Elsevier

@@ -19,10 +19,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from corrcore.errors import InputError
-from corrcore.wheelset.model import DEFAULT_DAMPING_RATIO, ModalSystem, RotatingModel
+from corrcore.wheelset.model import DEFAULT_DAMPING_RATIO, MAX_RIM_SPEED, ModalSystem, RotatingModel, max_spin
 from corrcore.wheelset.spectrum import block_kind
 
 AXES = {"x": 0, "y": 1, "z": 2}
+
+MAX_FREQUENCIES = 100_000
+"""Most frequencies of one receptance (the app uses 1200). The paper wheelset takes 2.5 s for
+100 000; see docs/limits.md."""
+
+CHUNK_FREQUENCIES = 2048
+"""Frequencies solved in one batch (bounds memory: about 0.1 MB per frequency at the largest model)."""
 
 
 @dataclass(frozen=True)
@@ -79,13 +86,15 @@ def receptance(model: RotatingModel, spin: float, frequency_hz, pairs=("zz", "xz
     """Receptances H_ab (a: response direction, b: force direction in x, y, z) at ``spin`` (rad/s).
 
     point_in / point_out: (r, y, phi) of the force and response points; default the contact point
-    of the wheel at the largest y (bottom of the wheel, phi = pi). frequency_hz: array, Hz (> 0).
+    of the wheel at the largest y (bottom of the wheel, phi = pi). frequency_hz: array, Hz, in
+    (0, model.f_max_hz] (above the modal truncation the model has no modes to answer with); at most
+    :data:`MAX_FREQUENCIES` of them. spin at most MAX_RIM_SPEED / r_outer (docs/limits.md).
     """
-    f = np.atleast_1d(np.asarray(frequency_hz, float))
-    if f.size == 0 or np.any(~np.isfinite(f)) or np.any(f <= 0):
-        raise InputError("frequencies must be finite and > 0 Hz")
-    if not np.isfinite(spin) or spin < 0:
-        raise InputError(f"speed = {spin!r} rad/s must be finite and >= 0")
+    f = _frequencies(model, frequency_hz)
+    top = max_spin(model.geometry)
+    if isinstance(spin, bool) or not np.isfinite(spin) or not 0 <= spin <= top:
+        raise InputError(f"speed = {spin!r} rad/s must be finite and within [0, {top:.4g}] rad/s "
+                         f"(rim speed up to {MAX_RIM_SPEED * 3.6:g} km/h; docs/limits.md)")
     for p in pairs:
         if len(p) != 2 or any(c not in AXES for c in p):
             raise InputError(f"receptance pair {p!r} must be two letters of x, y, z (response, force)")
@@ -96,10 +105,24 @@ def receptance(model: RotatingModel, spin: float, frequency_hz, pairs=("zz", "xz
     phi_in = model.Phi(*[[v] for v in p_in])[0]     # (3, N)
     phi_out = phi_in if point_out is None else model.Phi(*[[v] for v in p_out])[0]
     omega = 2 * np.pi * f
-    by_force = {}
-    out = {}
-    for a, b in pairs:
-        if b not in by_force:
-            by_force[b] = modal_response(system, spin, omega, phi_in[AXES[b]])
-        out[f"H{a}{b}"] = by_force[b] @ phi_out[AXES[a]]
+    out = {f"H{a}{b}": np.empty(len(f), complex) for a, b in pairs}
+    for start in range(0, len(f), CHUNK_FREQUENCIES):   # memory bounded by the chunk, not by len(f)
+        part = slice(start, start + CHUNK_FREQUENCIES)
+        by_force = {}
+        for a, b in pairs:
+            if b not in by_force:
+                by_force[b] = modal_response(system, spin, omega[part], phi_in[AXES[b]])
+            out[f"H{a}{b}"][part] = by_force[b] @ phi_out[AXES[a]]
     return ReceptanceResult(f, float(spin), out)
+
+
+def _frequencies(model: RotatingModel, frequency_hz) -> np.ndarray:
+    """Frequencies as a checked 1-D array, Hz: 1 to MAX_FREQUENCIES finite values in (0, f_max]."""
+    f = np.atleast_1d(np.asarray(frequency_hz, float))
+    if f.ndim != 1 or not 1 <= f.size <= MAX_FREQUENCIES:
+        raise InputError(f"frequencies: {f.size} values; give 1 to {MAX_FREQUENCIES} (docs/limits.md)")
+    if np.any(~np.isfinite(f)) or np.any(f <= 0) or np.any(f > model.f_max_hz):
+        raise InputError(f"frequencies must be finite and within (0, {model.f_max_hz:g}] Hz, the model's "
+                         f"modal truncation f_max (build it with a higher f_max for more); got "
+                         f"{np.nanmin(f):g} .. {np.nanmax(f):g} Hz")
+    return f
