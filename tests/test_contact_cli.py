@@ -54,13 +54,13 @@ def test_text_output(capsys):
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--normal-force", "-1"], ["--normal-force", "-1", "[0, inf)"]),
+    (["--normal-force", "-1"], ["--normal-force", "-1", "[0, 1e+07]"]),
     (["--normal-force", "nan"], ["--normal-force", "nan"]),
-    (["--normal-force", "1e5", "--rail-crown-radius", "0"], ["--rail-crown-radius", "0", "(0, inf)"]),
+    (["--normal-force", "1e5", "--rail-crown-radius", "0"], ["--rail-crown-radius", "0", "[0.001, 1e+06]"]),
     (["--normal-force", "1e5", "--wheel-transverse-radius", "-0.2"], ["--wheel-transverse-radius", "-0.2"]),
     (["--normal-force", "1e5", "--wheel-rolling-radius", "inf"], ["--wheel-rolling-radius", "inf"]),
     (["--normal-force", "1e5", "--poisson-ratio", "0.7"], ["--poisson-ratio", "0.7", "[0, 0.5]"]),
-    (["--normal-force", "1e5", "--friction", "-0.1"], ["--friction", "-0.1", "[0, inf)"]),
+    (["--normal-force", "1e5", "--friction", "-0.1"], ["--friction", "-0.1", "[0, 2]"]),
     (["--normal-force", "1e5", "--creepages", "1e-3,0"], ["--creepages", "'1e-3,0'", "3"]),
     (["--normal-force", "1e5", "--creepages", "a,b,c"], ["--creepages", "'a,b,c'"]),
     (["--normal-force", "1e5", "--grid", "10"], ["--grid", "'10'"]),

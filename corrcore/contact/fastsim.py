@@ -54,7 +54,7 @@ import numpy as np
 from corrcore.contact import _kernels as K
 from corrcore.contact.creep_coefficients import kalker_coefficients
 from corrcore.contact.hertz import HertzContact
-from corrcore.errors import InputError, check_range
+from corrcore.errors import InputError, check_range, check_work
 
 DEFAULT_GRID = (48, 16)
 """Default (nx, ny): elements per strip, strips. Tangential force within 1 % of the converged
@@ -62,6 +62,21 @@ DEFAULT_GRID = (48, 16)
 the x direction gets more points because the slip zone at the trailing edge is thin at small creepage."""
 
 BOUNDS = ("parabolic", "elliptic")
+
+MAX_CREEPAGE = 10.0
+"""Largest |xi|, |eta| (dimensionless): a locked wheel has |xi| = 1; traction saturates near 0.01."""
+
+MAX_SPIN_CREEPAGE = 100.0
+"""Largest |phi|, 1/m: about 40 times a flange contact's sin(70 deg) / 0.4 m."""
+
+FRICTION_RANGE = (0.0, 2.0)
+"""Coulomb friction coefficient mu: dry steel 0.3 - 0.6; 2 bounds anything physical (as the track's)."""
+
+MAX_GRID_POINTS = 1024 * 1024
+"""Most FASTSIM elements nx * ny (the convergence reference is 1024 x 512; 64 MB of fields)."""
+
+MAX_SPEED = 1000.0
+"""Largest rolling speed V, m/s (it only scales the slip velocity)."""
 
 
 @dataclass(frozen=True)
@@ -123,7 +138,15 @@ def check_grid(grid) -> tuple[int, int]:
     for name, v in (("grid NX", nx), ("grid NY", ny)):
         if not 1 <= v <= 2000:
             raise InputError(f"{name} = {v} is outside the valid range [1, 2000]")
+    check_work(f"grid = {nx},{ny}", "FASTSIM elements", nx * ny, MAX_GRID_POINTS)
     return nx, ny
+
+
+def check_creepages(xi, eta, phi, names=("xi", "eta", "phi")) -> tuple[float, float, float]:
+    """(xi, eta, phi) checked: |xi|, |eta| <= MAX_CREEPAGE, |phi| <= MAX_SPIN_CREEPAGE (1/m)."""
+    return (check_range(names[0], xi, -MAX_CREEPAGE, MAX_CREEPAGE),
+            check_range(names[1], eta, -MAX_CREEPAGE, MAX_CREEPAGE),
+            check_range(names[2], phi, -MAX_SPIN_CREEPAGE, MAX_SPIN_CREEPAGE, unit="1/m"))
 
 
 def allocate_fields(grid=DEFAULT_GRID) -> tuple[np.ndarray, ...]:
@@ -137,14 +160,14 @@ def fastsim(contact: HertzContact, xi: float = 0.0, eta: float = 0.0, phi: float
             bound: str = "parabolic") -> FastsimResult:
     """Tangential contact by FASTSIM on the Hertz ellipse ``contact``.
 
-    xi, eta dimensionless, phi in 1/m (module docstring); friction mu >= 0; speed V > 0 in m/s
+    xi, eta dimensionless, phi in 1/m (module docstring); friction mu in [0, 2]; speed V > 0 in m/s
     (only scales the slip velocity); grid (nx, ny); bound "parabolic" (Kalker's) or "elliptic".
+    Ranges: the constants above (docs/limits.md).
     Material and a/b come from ``contact.law``: C11, C22, C23 from Kalker's table.
     """
-    xi, eta = check_range("xi", xi), check_range("eta", eta)
-    phi = check_range("phi", phi, unit="1/m")
-    mu = check_range("friction", friction, 0.0, None)
-    v = check_range("speed", speed, 0.0, None, low_open=True, unit="m/s")
+    xi, eta, phi = check_creepages(xi, eta, phi)
+    mu = check_range("friction", friction, *FRICTION_RANGE)
+    v = check_range("speed", speed, 0.0, MAX_SPEED, low_open=True, unit="m/s")
     if bound not in BOUNDS:
         raise InputError(f"bound = {bound!r} is not one of {BOUNDS}")
     fields = allocate_fields(grid)

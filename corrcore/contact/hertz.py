@@ -36,6 +36,17 @@ from scipy.special import ellipe, ellipk
 from corrcore.errors import InputError, check_range
 
 
+MAX_NORMAL_FORCE = 1e7
+"""Largest normal load of one contact, N (a 10 t axle load is 5e4 N per wheel; 1e7 N is 200 times
+that and keeps every Hertz quantity finite). See docs/limits.md."""
+
+YOUNGS_MODULUS_RANGE = (1e6, 1e13)
+"""Young's modulus, Pa: soft rubber to beyond diamond (steel 2.1e11), as for the wheelset's material."""
+
+RADIUS_RANGE = (1e-3, 1e6)
+"""Principal radii, m (1 mm to 1000 km; inf is also accepted for the transverse and crown radii)."""
+
+
 @dataclass(frozen=True)
 class ContactMaterial:
     """Elastic constants of wheel and rail (both the same steel; paper Table 1).
@@ -47,7 +58,7 @@ class ContactMaterial:
     poisson_ratio: float = 0.3
 
     def __post_init__(self):
-        check_range("youngs_modulus", self.youngs_modulus, 0.0, None, low_open=True, unit="Pa")
+        check_range("youngs_modulus", self.youngs_modulus, *YOUNGS_MODULUS_RANGE, unit="Pa")
         check_range("poisson_ratio", self.poisson_ratio, 0.0, 0.5)
 
     @property
@@ -73,11 +84,11 @@ class ContactGeometry:
     rail_crown_radius: float = 0.3
 
     def __post_init__(self):
-        check_range("wheel_rolling_radius", self.wheel_rolling_radius, 0.0, None, low_open=True, unit="m")
+        check_range("wheel_rolling_radius", self.wheel_rolling_radius, *RADIUS_RANGE, unit="m")
         for name in ("wheel_transverse_radius", "rail_crown_radius"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and v == math.inf):
-                check_range(name, v, 0.0, None, low_open=True, unit="m")
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v == math.inf):
+                check_range(name, v, *RADIUS_RANGE, unit="m")
 
     def curvatures(self) -> tuple[float, float]:
         """Relative curvatures (A along x, B along y), 1/m: A = 1/(2 R_w), B = (1/R_wt + 1/R_r)/2."""
@@ -134,8 +145,8 @@ class HertzLaw:
         return float(out) if out.ndim == 0 else out
 
     def contact(self, normal_force: float) -> "HertzContact":
-        """The contact ellipse for a normal load N >= 0 (N); N = 0 gives the empty contact."""
-        n = check_range("normal_force", normal_force, 0.0, None, unit="N")
+        """The contact ellipse for a normal load N in [0, MAX_NORMAL_FORCE] (N); N = 0: the empty contact."""
+        n = check_range("normal_force", normal_force, 0.0, MAX_NORMAL_FORCE, unit="N")
         s = n ** (1.0 / 3.0)
         return HertzContact(normal_force=n, a=self.c_a * s, b=self.c_b * s,
                             approach=self.penetration(n), p0=self.c_p * s, law=self)

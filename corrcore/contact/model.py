@@ -24,8 +24,9 @@ import numpy as np
 
 from corrcore.contact import _kernels as K
 from corrcore.contact.creep_coefficients import kalker_coefficients
-from corrcore.contact.fastsim import BOUNDS, DEFAULT_GRID, FastsimResult, allocate_fields, check_grid
-from corrcore.contact.hertz import ContactGeometry, ContactMaterial, HertzLaw, hertz_law
+from corrcore.contact.fastsim import (BOUNDS, DEFAULT_GRID, FRICTION_RANGE, MAX_SPEED, FastsimResult,
+                                      allocate_fields, check_creepages, check_grid)
+from corrcore.contact.hertz import MAX_NORMAL_FORCE, ContactGeometry, ContactMaterial, HertzLaw, hertz_law
 from corrcore.errors import InputError, check_range
 
 
@@ -46,7 +47,7 @@ class WheelRailContact:
     creep_coefficients: tuple = field(init=False)
 
     def __post_init__(self):
-        check_range("friction", self.friction, 0.0, None)
+        check_range("friction", self.friction, *FRICTION_RANGE)
         object.__setattr__(self, "grid", check_grid(self.grid))
         if self.bound not in BOUNDS:
             raise InputError(f"bound = {self.bound!r} is not one of {BOUNDS}")
@@ -71,9 +72,13 @@ class WheelRailContact:
 
     def evaluate(self, penetration: float, xi: float = 0.0, eta: float = 0.0, phi: float = 0.0,
                  speed: float = 1.0) -> FastsimResult:
-        """Python-level step: penetration delta (m) and creepages -> FastsimResult (fresh arrays)."""
+        """Python-level step: penetration delta (m) and creepages -> FastsimResult (fresh arrays).
+
+        delta in [-1 m, the penetration of MAX_NORMAL_FORCE]; creepages as in :func:`fastsim`."""
         fields = self.allocate()
-        v = check_range("speed", speed, 0.0, None, low_open=True, unit="m/s")
-        n, a, b, fx, fy, mz = K.contact_step(float(penetration), float(xi), float(eta), float(phi),
+        v = check_range("speed", speed, 0.0, MAX_SPEED, low_open=True, unit="m/s")
+        xi, eta, phi = check_creepages(xi, eta, phi)
+        delta = check_range("penetration", penetration, -1.0, self.law.penetration(MAX_NORMAL_FORCE), unit="m")
+        n, a, b, fx, fy, mz = K.contact_step(delta, float(xi), float(eta), float(phi),
                                              self.constants(), *fields)
         return FastsimResult(fx, fy, mz, n, a, b, self.friction, v, *fields)
