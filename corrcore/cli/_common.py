@@ -2,27 +2,52 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from corrcore.errors import InputError
+from corrcore.errors import InputError, short
+
+MAX_RANGE_COUNT = 100_000
+"""Default bound of N in ``A:B:N`` (docs/limits.md); commands with a costlier point pass a lower one."""
 
 
-def parse_range(text: str, name: str) -> np.ndarray:
-    """Parse ``A:B:N`` into ``numpy.linspace(A, B, N)``; N >= 1 integer, A <= B, all finite."""
+def _bound_text(low, high, low_open, unit) -> str:
+    lo = "-inf" if low is None else f"{low:g}"
+    hi = "inf" if high is None else f"{high:.6g}"
+    u = f" {unit}" if unit else ""
+    return f"{'(' if low_open or low is None else '['}{lo}, {hi}{')' if high is None else ']'}{u}"
+
+
+def parse_range(text: str, name: str, *, low: float | None = None, high: float | None = None,
+                low_open: bool = False, max_count: int = MAX_RANGE_COUNT, unit: str = "") -> np.ndarray:
+    """Parse ``A:B:N`` into ``numpy.linspace(A, B, N)``; InputError naming ``name`` otherwise.
+
+    N is an integer in [1, max_count]; A <= B, both finite and within [low, high] (``low_open``:
+    A > low). ``unit`` only appears in the messages. The check happens before anything is allocated.
+    """
+    t = short(text)
     parts = str(text).split(":")
     if len(parts) != 3:
-        raise InputError(f"{name} = {text!r} is malformed: expected A:B:N (start:stop:count), e.g. 0:250:101")
+        raise InputError(f"{name} = {t} is malformed: expected A:B:N (start:stop:count), e.g. 0:250:101")
     try:
         a, b = float(parts[0]), float(parts[1])
         n = int(parts[2])
     except ValueError:
-        raise InputError(f"{name} = {text!r} is malformed: A and B must be numbers and N an integer") from None
-    if not (np.isfinite(a) and np.isfinite(b)):
-        raise InputError(f"{name} = {text!r}: A and B must be finite")
-    if n < 1 or n > 1_000_000:
-        raise InputError(f"{name} = {text!r}: N = {n} is outside the valid range [1, 1000000]")
+        raise InputError(f"{name} = {t} is malformed: A and B must be numbers and N an integer") from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise InputError(f"{name} = {t}: A and B must be finite")
+    if not 1 <= n <= max_count:
+        raise InputError(f"{name} = {t}: N = {short(n, 24)} is outside the valid range [1, {max_count}] "
+                         "(docs/limits.md)")
     if b < a:
-        raise InputError(f"{name} = {text!r}: B = {b:g} must not be below A = {a:g}")
+        raise InputError(f"{name} = {t}: B = {b:g} must not be below A = {a:g}")
     if n == 1 and b != a:
-        raise InputError(f"{name} = {text!r}: with N = 1, A and B must be equal")
+        raise InputError(f"{name} = {t}: with N = 1, A and B must be equal")
+    below = low is not None and (a <= low if low_open else a < low)
+    above = high is not None and b > high
+    if below or above:
+        raise InputError(f"{name} = {t}: {'A' if below else 'B'} = {a if below else b:g}"
+                         f"{' ' + unit if unit else ''} is outside the valid range "
+                         f"{_bound_text(low, high, low_open, unit)}")
     return np.linspace(a, b, n)

@@ -3,29 +3,32 @@
 from __future__ import annotations
 
 from corrcore.cli._common import parse_range
-from corrcore.cli._wheelset_args import add_geometry_args, load_from_args, spin_from_kmh
-from corrcore.errors import InputError
+from corrcore.cli._wheelset_args import (add_geometry_args, geometry_from_args, load_from_args, max_speed_kmh,
+                                         spin_from_kmh)
 
 
 def register(sub):
     p = sub.add_parser("campbell", help="Campbell diagram (paper Fig. 5)")
     add_geometry_args(p, fmax_help="highest zero-speed frequency of the branches kept, Hz (default 2000)")
     g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--speeds-kmh", metavar="A:B:N", help="vehicle speeds, km/h (V = Omega r0)")
-    g.add_argument("--speeds-rad-s", metavar="A:B:N", help="spin speeds Omega, rad/s")
+    g.add_argument("--speeds-kmh", metavar="A:B:N",
+                   help="vehicle speeds, km/h (V = Omega r0); rim speed up to 1000 km/h, N up to 10000")
+    g.add_argument("--speeds-rad-s", metavar="A:B:N", help="spin speeds Omega, rad/s; N up to 10000")
     p.set_defaults(run=run, format_text=format_text)
 
 
 def run(args) -> dict:
-    from corrcore.wheelset.campbell import campbell
+    from corrcore.wheelset.campbell import MAX_SPEEDS, campbell
+    from corrcore.wheelset.model import max_spin
 
+    geometry = geometry_from_args(args)
     if args.speeds_kmh is not None:
-        speeds = parse_range(args.speeds_kmh, "--speeds-kmh")
+        speeds = parse_range(args.speeds_kmh, "--speeds-kmh", low=0.0, high=max_speed_kmh(geometry),
+                             max_count=MAX_SPEEDS, unit="km/h")
     else:
-        speeds = parse_range(args.speeds_rad_s, "--speeds-rad-s")
-    if speeds[0] < 0:
-        raise InputError(f"speeds start at {speeds[0]:g}: speeds must be >= 0")
-    model, fmax = load_from_args(args)
+        speeds = parse_range(args.speeds_rad_s, "--speeds-rad-s", low=0.0, high=max_spin(geometry),
+                             max_count=MAX_SPEEDS, unit="rad/s")
+    model, fmax = load_from_args(args, geometry)
     spins = [spin_from_kmh(model, v) for v in speeds] if args.speeds_kmh is not None else speeds
     return campbell(model, spins, f_max_hz=fmax, stress_stiffening=not args.paper_form).to_dict()
 

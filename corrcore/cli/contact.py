@@ -9,53 +9,58 @@ from __future__ import annotations
 
 import math
 
-from corrcore.errors import InputError, check_range
+from corrcore.errors import InputError, check_range, short
 
 
 def _floats(text: str, name: str, count: int, example: str) -> list[float]:
     parts = str(text).split(",")
     if len(parts) != count:
-        raise InputError(f"{name} = {text!r} is malformed: expected {count} comma-separated numbers, e.g. {example}")
+        raise InputError(f"{name} = {short(text)} is malformed: expected {count} comma-separated numbers, "
+                         f"e.g. {example}")
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise InputError(f"{name} = {text!r} is malformed: expected numbers, e.g. {example}") from None
+        raise InputError(f"{name} = {short(text)} is malformed: expected numbers, e.g. {example}") from None
     for v in values:
         if not math.isfinite(v):
-            raise InputError(f"{name} = {text!r}: every value must be finite")
+            raise InputError(f"{name} = {short(text)}: every value must be finite")
     return values
 
 
 def _grid(text: str) -> tuple[int, int]:
+    from corrcore.contact.fastsim import check_grid
     values = _floats(text, "--grid", 2, "48,16")
     if any(v != int(v) for v in values):
-        raise InputError(f"--grid = {text!r} is malformed: NX and NY must be integers, e.g. 48,16")
-    nx, ny = (int(v) for v in values)
-    for name, v in (("--grid NX", nx), ("--grid NY", ny)):
-        if not 1 <= v <= 2000:
-            raise InputError(f"{name} = {v} is outside the valid range [1, 2000]")
-    return nx, ny
+        raise InputError(f"--grid = {short(text)} is malformed: NX and NY must be integers, e.g. 48,16")
+    try:
+        return check_grid(values)
+    except InputError as exc:
+        raise InputError(f"--{exc}") from None
 
 
 def _radius(name: str, value: float, allow_inf: bool = True) -> float:
+    from corrcore.contact.hertz import RADIUS_RANGE
     if allow_inf and value == math.inf:   # inf: straight profile (conical tread, flat railhead)
         return value
-    return check_range(name, value, 0.0, None, low_open=True, unit="m")
+    return check_range(name, value, *RADIUS_RANGE, unit="m")
 
 
 def run(args) -> dict:
     from corrcore.contact import ContactGeometry, ContactMaterial, fastsim, hertz_law
+    from corrcore.contact.fastsim import FRICTION_RANGE, check_creepages
+    from corrcore.contact.hertz import MAX_NORMAL_FORCE, YOUNGS_MODULUS_RANGE
 
-    n = check_range("--normal-force", args.normal_force, 0.0, None, unit="N")
-    xi, eta, phi = _floats(args.creepages, "--creepages", 3, "1e-3,0,0.1")
+    n = check_range("--normal-force", args.normal_force, 0.0, MAX_NORMAL_FORCE, unit="N")
+    xi, eta, phi = check_creepages(*_floats(args.creepages, "--creepages", 3, "1e-3,0,0.1"),
+                                   names=("--creepages XI", "--creepages ETA", "--creepages PHI"))
     geometry = ContactGeometry(
         wheel_rolling_radius=_radius("--wheel-rolling-radius", args.wheel_rolling_radius, allow_inf=False),
         wheel_transverse_radius=_radius("--wheel-transverse-radius", args.wheel_transverse_radius),
         rail_crown_radius=_radius("--rail-crown-radius", args.rail_crown_radius))
     material = ContactMaterial(
-        youngs_modulus=check_range("--youngs-modulus", args.youngs_modulus, 0.0, None, low_open=True, unit="Pa"),
+        youngs_modulus=check_range("--youngs-modulus", args.youngs_modulus, *YOUNGS_MODULUS_RANGE, unit="Pa"),
         poisson_ratio=check_range("--poisson-ratio", args.poisson_ratio, 0.0, 0.5))
-    mu = check_range("--friction", args.friction, 0.0, None)
+    mu = check_range("--friction", args.friction, *FRICTION_RANGE)
     grid = _grid(args.grid)
     contact = hertz_law(geometry, material).contact(n)
     result = fastsim(contact, xi, eta, phi, friction=mu, grid=grid,
@@ -67,16 +72,17 @@ def run(args) -> dict:
 def register(subparsers) -> None:
     p = subparsers.add_parser("contact", help="Hertz contact ellipse and FASTSIM creep forces",
                               description=__doc__.splitlines()[0])
-    p.add_argument("--normal-force", type=float, required=True, metavar="N", help="normal load, N (>= 0)")
+    p.add_argument("--normal-force", type=float, required=True, metavar="N", help="normal load, N [0, 1e7]")
     p.add_argument("--creepages", default="0,0,0", metavar="XI,ETA,PHI",
-                   help="longitudinal, lateral creepage (-) and spin (1/m) of wheel on rail; default 0,0,0")
+                   help="longitudinal, lateral creepage (-, |.| <= 10) and spin (1/m, |.| <= 100) of wheel on rail; "
+                        "default 0,0,0")
     p.add_argument("--wheel-rolling-radius", type=float, default=0.5, metavar="R", help="m; default 0.5")
     p.add_argument("--wheel-transverse-radius", type=float, default=math.inf, metavar="R",
                    help="wheel profile radius across the tread, m; default inf (conical tread)")
     p.add_argument("--rail-crown-radius", type=float, default=0.3, metavar="R", help="m; default 0.3")
     p.add_argument("--youngs-modulus", type=float, default=2.1e11, metavar="E", help="Pa; default 2.1e11")
     p.add_argument("--poisson-ratio", type=float, default=0.3, metavar="NU", help="[0, 0.5]; default 0.3")
-    p.add_argument("--friction", type=float, default=0.3, metavar="MU", help="Coulomb friction (>= 0); default 0.3")
+    p.add_argument("--friction", type=float, default=0.3, metavar="MU", help="Coulomb friction [0, 2]; default 0.3")
     p.add_argument("--grid", default="48,16", metavar="NX,NY",
                    help="FASTSIM elements per strip, strips; default 48,16")
     p.add_argument("--elliptic-bound", action="store_true",
