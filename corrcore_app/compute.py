@@ -20,6 +20,8 @@ from fractions import Fraction
 import numpy as np
 
 from corrcore.errors import InputError
+from corrcore.simulation.roughness import MIN_BAYS as CORE_MIN_BAYS
+from corrcore.track import table1 as _table1
 
 KMH = 1 / 3.6                      # m/s per km/h
 SPEED_RANGE_KMH = (0.0, 300.0)
@@ -27,8 +29,9 @@ CAMPBELL_SPEEDS = 151              # points of the live Campbell diagram over SP
 CAMPBELL_F_MAX_HZ = 450.0          # branches kept: zero-speed frequency below this (paper Fig. 5)
 RECEPTANCE_FREQS_HZ = np.linspace(5.0, 500.0, 1200)
 TRACK_FREQS_HZ = np.geomspace(20.0, 3000.0, 400)
+TABLE1 = _table1()
 MAX_BAYS = 30                      # largest cyclic track the app builds (0.6 m bays: 18 m)
-MIN_BAYS = 10                      # shortest one (a ring of a few bays is no model of a long track)
+MIN_BAYS = CORE_MIN_BAYS           # shortest one (corrcore.simulation.roughness.MIN_BAYS: ring-length convergence)
 MODEL_KINDS = {"rotating flexible": "rotating", "flexible non-rotating": "nonrotating",
                "rigid": "rigid"}
 PRESETS = ("paper", "thin-disc", "slender-shaft", "ring")
@@ -182,7 +185,7 @@ class TrackInputs:
     pad_damping_kNs_m: float = 50.0
     ballast_stiffness_MN_m: float = 100.0
     ballast_damping_kNs_m: float = 200.0
-    sleeper_spacing_m: float = 0.6
+    sleeper_spacing_m: float = TABLE1.sleeper.spacing
     sleeper_mass_kg: float = 324.0
     n_bays: int = 11
 

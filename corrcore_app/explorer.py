@@ -56,7 +56,7 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
                                           label="Ballast stiffness per rail seat (MN/m)")
     ballast_damping_kNs_m = param.Number(200.0, bounds=(0.0, 1000.0), step=10.0,
                                          label="Ballast damping per rail seat (kN s/m)")
-    sleeper_spacing_m = param.Number(0.6, bounds=(0.4, 0.9), step=0.01, label="Sleeper spacing (m)")
+    sleeper_spacing_m = param.Number(C.TABLE1.sleeper.spacing, bounds=(0.4, 0.9), step=0.01, label="Sleeper spacing (m)")
     sleeper_mass_kg = param.Number(324.0, bounds=(100.0, 600.0), step=2.0, label="Sleeper mass (kg)")
     model_kind = param.Selector(objects=list(C.MODEL_KINDS), default="rotating flexible", label="Wheelset model")
     damping_percent = param.Number(100 * DEFAULT_DAMPING_RATIO, bounds=(0.0, 5.0), step=0.01,

@@ -209,7 +209,7 @@ class WearPlots:
     @staticmethod
     def _two_bays(fig, data) -> None:
         """Show two sleeper bays (as the force plots); pan or zoom out for the whole cyclic track."""
-        fig.x_range.start, fig.x_range.end = 0.0, 2 * float(data.get("spacing", 0.6))
+        fig.x_range.start, fig.x_range.end = 0.0, 2 * float(data["spacing"])
 
     def set_profiles(self, profiles: list) -> None:
         """profiles: list of {"x", "change" (m), "passages"}; shows at most 8, spread over the run."""

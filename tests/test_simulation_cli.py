@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -96,3 +97,48 @@ def test_no_traceback_from_the_console(tmp_path):
                        env={**__import__("os").environ, "PYTHONPATH": str(__import__("pathlib").Path(__file__).parents[1])})
     assert p.returncode == 2
     assert "Traceback" not in p.stderr and p.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize("out, words", [
+    (".", ["is a directory"]),
+    ("no/such/folder/run.npz", ["does not exist"]),
+])
+def test_out_is_checked_before_the_first_simulation(capsys, tmp_path, monkeypatch, out, words):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_cli(capsys, "evolve", *CASE, *FAST, "--simulations", "2", "--out", out)
+    assert code == 2 and err.count("\n") == 1
+    for w in words:
+        assert w in err
+
+
+def test_resume_needs_out(capsys):
+    code, _, err = run_cli(capsys, "evolve", *CASE, *FAST, "--resume")
+    assert code == 2 and "--resume needs --out" in err
+
+
+@pytest.mark.slow
+def test_sigint_saves_exits_130_and_resumes(tmp_path):
+    """Ctrl-C stops after the current simulation, saves and exits 130; --resume then finishes, and
+    the result equals an uninterrupted run bit for bit."""
+    import os
+    import signal
+    import time
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])}
+    base = [sys.executable, "-m", "corrcore.cli", "evolve", *CASE, *FAST, "--simulations", "6", "--factor", "100"]
+    out = tmp_path / "run.npz"
+    proc = subprocess.Popen(base + ["--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                            text=True)
+    t0 = time.time()
+    while not out.exists() and time.time() - t0 < 300:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    done = int(np.load(out)["simulations_done"])
+    assert 1 <= done < 6 and "continue with --resume" in err
+    resumed = subprocess.run(base + ["--out", str(out), "--resume", "--json"], capture_output=True, text=True,
+                             env=env, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr
+    full = subprocess.run(base + ["--out", str(tmp_path / "full.npz"), "--json"], capture_output=True, text=True,
+                          env=env, timeout=600)
+    assert json.loads(resumed.stdout)["profile_final_m"] == json.loads(full.stdout)["profile_final_m"]

@@ -72,3 +72,27 @@ def test_bad_arguments():
         evolve(PARAMS, _profile(), 1, 0.0)
     with pytest.raises(InputError, match="RailProfile"):
         evolve(PARAMS, np.zeros(10), 1, 10.0)
+
+
+def test_resume_ends_bit_for_bit_where_an_uninterrupted_run_ends(paper_model, tmp_path):
+    """Issue: a stopped evolution continues from its checkpoint and ends exactly (bit for bit) where
+    an uninterrupted run ends; a checkpoint of other inputs is refused."""
+    kw = dict(wheelset_model=paper_model, track=small_track())
+    full = evolve(PARAMS, _profile(), 3, 500.0, save_path=tmp_path / "full.npz", **kw)
+    path = tmp_path / "part.npz"
+    part = evolve(PARAMS, _profile(), 3, 500.0, progress=lambda k, n, r: k < 1, save_path=path, **kw)
+    assert part.cancelled and part.simulations_done == 1
+    resumed = evolve(PARAMS, _profile(), 3, 500.0, save_path=path, resume=True, **kw)
+    assert resumed.simulations_done == 3 and not resumed.cancelled
+    np.testing.assert_array_equal(resumed.profile_final, full.profile_final)
+    np.testing.assert_array_equal(resumed.history, full.history)
+    assert not list(tmp_path.glob("*.tmp*"))                       # no orphan temporary files
+    with pytest.raises(InputError, match="the parameters differ"):
+        evolve(PARAMS.replace(speed=150 / 3.6), _profile(), 3, 500.0, save_path=path, resume=True, **kw)
+    with pytest.raises(InputError, match="--factor = 100 differs"):
+        evolve(PARAMS, _profile(), 3, 100.0, save_path=path, resume=True, **kw)
+
+
+def test_a_factor_that_drives_the_profile_out_of_range_says_so(paper_model):
+    with pytest.raises(InputError, match=r"factor = 1e\+07: after simulation \d the profile leaves the model's range"):
+        evolve(PARAMS, _profile(), 2, 1e7, wheelset_model=paper_model, track=small_track())

@@ -31,8 +31,23 @@ def add_case_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print JSON (arrays in SI)")
 
 
+def check_out_path(path) -> None:
+    """InputError unless ``path`` can be written as a file: not a directory, its folder exists."""
+    if path is None:
+        return
+    import os
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise InputError(f"--out = {path!r} is a directory: give a file name (e.g. run.npz)")
+    if not os.path.isdir(folder):
+        raise InputError(f"--out = {path!r}: the folder {folder!r} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"--out = {path!r}: the folder {folder!r} is not writable")
+
+
 def case_from_args(args):
     """(SimulationParameters, RailProfile) from the parsed arguments; InputError on bad input."""
+    check_out_path(getattr(args, "out", None))
     from corrcore.simulation.parameters import MAX_LEAD_IN, SimulationParameters
     from corrcore.simulation.roughness import MAX_AMPLITUDE, MIN_BAYS, periodic_bays, sinusoid
     from corrcore.track import table1

@@ -9,13 +9,18 @@ corrcore.simulation.parameters (the paper cases of docs/simulation.md). Prints `
 "profile_initial_m", "profile_final_m", "passages", "growth"}`` (rail under the wheel at y = +0.75 m;
 ``growth``: the roughness component at the roughness wavenumber before and after, wear at crests and
 troughs: corrcore.simulation.paper_cases.growth_figures); progress on stderr. With ``--out`` the
-profile is saved after every simulation.
+state is saved after every simulation; ``--resume`` continues from it, bit for bit. Ctrl-C stops after
+the current simulation, saves, and exits 130.
 """
 
 from __future__ import annotations
 
+import signal
+import sys
+import threading
+
 from corrcore.cli._simulation_args import add_case_arguments, case_from_args
-from corrcore.errors import check_range
+from corrcore.errors import InputError, check_range
 
 
 def run(args) -> dict:
@@ -25,7 +30,19 @@ def run(args) -> dict:
     params, profile = case_from_args(args)
     k = check_range("--simulations", args.simulations, 1, 100000)
     f = check_range("--factor", args.factor, 0.0, 1e7, low_open=True)
-    result = evolve(params, profile, int(k), f, progress=terminal_progress(), save_path=args.out)
+    if args.resume and not args.out:
+        raise InputError("--resume needs --out FILE.npz (the checkpoint to continue from)")
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGINT, lambda *_: stop.set())   # finish the current simulation
+    try:
+        result = evolve(params, profile, int(k), f, progress=terminal_progress(), save_path=args.out,
+                        resume=args.resume, cancel=stop)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if result.cancelled:                     # Ctrl-C: the checkpoint holds every finished simulation
+        where = f"; saved in {args.out} (continue with --resume)" if args.out else ""
+        print(f"\nstopped after {result.simulations_done} of {int(k)} simulations{where}", file=sys.stderr)
+        raise KeyboardInterrupt
     out = result.to_dict(0)
     out["growth"] = growth_figures(result.x, result.profile_initial[0], result.profile_final[0], args.wavelength_m)
     return out
@@ -51,4 +68,6 @@ def register(subparsers) -> None:
                    help="simulations to run [1, 100000]; default 100 (the paper's)")
     p.add_argument("--factor", type=float, default=1000.0, metavar="F",
                    help="passages represented by each simulation (wear multiplier), (0, 1e7]; default 1000")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from the checkpoint in --out (same inputs), e.g. after a crash or Ctrl-C")
     p.set_defaults(run=run, format_text=format_text)

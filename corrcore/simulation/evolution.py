@@ -79,35 +79,85 @@ def terminal_progress(stream=None, width: int = 30):
     return callback
 
 
+STATE_FIELDS = ("qw", "vw", "aw", "qt", "vt", "at", "n_prev")
+"""Stepper arrays that, with the step index and the profile, are the whole state of a run."""
+
+
+def _params_json(params: SimulationParameters) -> str:
+    return json.dumps(params.to_dict(), sort_keys=True)
+
+
+def load_checkpoint(path, params: SimulationParameters, profile: RailProfile, factor: float) -> dict:
+    """The state saved by :func:`evolve` in ``path`` (npz, no pickle), after checking that it was
+    made with the same parameters, initial profile and factor (InputError otherwise)."""
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            data = {k: d[k] for k in d.files}
+    except (OSError, ValueError) as exc:
+        raise InputError(f"--out = {os.fspath(path)!r} is not a checkpoint of corrcore evolve ({exc})") from None
+    if "state_qw" not in data:
+        raise InputError(f"--out = {os.fspath(path)!r} holds no resumable state (written by an older run or "
+                         "not by corrcore evolve)")
+    if str(data["params"]) != _params_json(params):
+        raise InputError(f"--resume: the parameters differ from those of {os.fspath(path)!r}; rerun with the "
+                         "same inputs or choose another --out")
+    if float(data["factor"]) != float(factor):
+        raise InputError(f"--resume: --factor = {factor:g} differs from the checkpoint's {float(data['factor']):g}")
+    if data["profile_initial"].shape != profile.height.shape or \
+            not np.array_equal(data["profile_initial"], profile.height):
+        raise InputError("--resume: the initial roughness differs from the checkpoint's")
+    return data
+
+
 def evolve(params: SimulationParameters, profile: RailProfile, simulations: int, factor: float,
            progress=None, cancel=None, save_path=None, keep_history: bool = True,
-           wheelset_model=None, track=None) -> EvolutionResult:
-    """Run the evolution loop (module docstring). Returns the profile after the simulations done."""
+           wheelset_model=None, track=None, resume: bool = False) -> EvolutionResult:
+    """Run the evolution loop (module docstring). Returns the profile after the simulations done.
+
+    With ``save_path`` the whole state (profile, stepper state, summaries) is written there after
+    every simulation; ``resume=True`` continues from it (after checking the inputs match) and ends
+    bit-for-bit where an uninterrupted run ends."""
     simulations = int(check_range("simulations", simulations, 1, 100000))
     factor = check_range("factor", factor, 0.0, 1e7, low_open=True)
     if not isinstance(profile, RailProfile):
         raise InputError(f"profile must be a RailProfile, got {type(profile).__name__}")
     prof = profile.copy()
     st = build(params, prof, wheelset_model, track)
-    n_lead = int(round(lead_in_cycles(params, st.profile, st.system.length) * st.steps_per_passage))
-    if n_lead:
-        st.run(n_lead, record_every=n_lead)
     history, summaries = [], []
-    cancelled = False
     done = 0
+    if resume and save_path is not None and os.path.exists(save_path):
+        saved = load_checkpoint(save_path, params, profile, factor)
+        done = int(saved["simulations_done"])
+        prof = RailProfile(prof.length, saved["profile_final"])
+        st.set_profile(prof)
+        for name in STATE_FIELDS:
+            getattr(st, name)[...] = saved[f"state_{name}"]
+        st.step_index = int(saved["state_step_index"])
+        summaries = json.loads(str(saved["summaries"]))
+        history = list(saved["history"]) if keep_history and saved["history"].shape[0] == done else []
+    else:
+        n_lead = int(round(lead_in_cycles(params, st.profile, st.system.length) * st.steps_per_passage))
+        if n_lead:
+            st.run(n_lead, record_every=n_lead)
+    cancelled = False
+    consistent = True            # the stepper state is that of the last finished simulation
     t0 = time.perf_counter()
-    result = None
-    for k in range(1, simulations + 1):
+    result = _result(params, prof, profile, done, factor, summaries, t0)
+    for k in range(done + 1, simulations + 1):
         if cancel is not None and cancel.is_set():
             cancelled = True
             break
         try:
             res = record_passage(st, 1, record_every=max(params.record_every, 10))
-        except KeyboardInterrupt:
-            cancelled = True
+        except KeyboardInterrupt:           # mid-passage: the checkpoint keeps the last finished one
+            cancelled, consistent = True, False
             break
         wear = np.vstack([res.wear_along(0), res.wear_along(1)])
-        prof = RailProfile(prof.length, prof.height - factor * wear)
+        try:
+            prof = RailProfile(prof.length, prof.height - factor * wear)
+        except InputError as exc:
+            raise InputError(f"factor = {factor:g}: after simulation {k} the profile leaves the model's range "
+                             f"({exc}); use a smaller factor (more simulations)") from None
         st.set_profile(prof)
         done = k
         s = res.summary()
@@ -115,12 +165,9 @@ def evolve(params: SimulationParameters, profile: RailProfile, simulations: int,
                           "normal_amplitude_N": [s["wheel0"]["normal_amplitude_N"], s["wheel1"]["normal_amplitude_N"]]})
         if keep_history:
             history.append(prof.height.copy())
-        result = EvolutionResult(params, prof.x, profile.height.copy(), prof.height.copy(), done, factor,
-                                 np.zeros((0, 2, prof.n)), summaries, False, time.perf_counter() - t0)
-        if k == simulations and history:
-            result.history = np.array(history)
-        if save_path is not None:   # the current profile (history only at the end: O(K) not O(K^2))
-            _checkpoint(result, save_path, with_history=(k == simulations))
+        result = _result(params, prof, profile, done, factor, summaries, t0)
+        if save_path is not None:
+            _checkpoint(result, st, save_path, np.array(history) if keep_history else None)
         if progress is not None:
             try:
                 go = progress(k, simulations, result)
@@ -129,27 +176,33 @@ def evolve(params: SimulationParameters, profile: RailProfile, simulations: int,
             if go is False:
                 cancelled = k < simulations
                 break
-    if result is None:
-        result = EvolutionResult(params, prof.x, profile.height.copy(), prof.height.copy(), 0, factor,
-                                 np.zeros((0, 2, prof.n)), [], cancelled, time.perf_counter() - t0)
     result.cancelled = cancelled
     result.elapsed_s = time.perf_counter() - t0
-    if history and result.history.shape[0] != len(history):
+    if history:
         result.history = np.array(history)
-    if save_path is not None and done and done < simulations:
-        _checkpoint(result, save_path, with_history=True)
+    if cancelled and save_path is not None and done and consistent:
+        _checkpoint(result, st, save_path, np.array(history) if keep_history else None)   # marked cancelled
     return result
 
 
-def _checkpoint(result: EvolutionResult, path, with_history: bool) -> None:
-    tmp = os.fspath(path) + ".tmp.npz"
-    if with_history:
-        result.save(tmp)
-    else:
-        history = result.history
-        result.history = np.zeros((0,) + result.profile_final.shape)
-        try:
-            result.save(tmp)
-        finally:
-            result.history = history
-    os.replace(tmp, path)
+def _result(params, prof, profile, done, factor, summaries, t0) -> EvolutionResult:
+    return EvolutionResult(params, prof.x, profile.height.copy(), prof.height.copy(), done, factor,
+                           np.zeros((0, 2, prof.n)), list(summaries), False, time.perf_counter() - t0)
+
+
+def _checkpoint(result: EvolutionResult, stepper, path, history) -> None:
+    """Write the result and the stepper state to ``path`` atomically (a temporary file in the same
+    folder, then a rename; the temporary file never outlives a failure)."""
+    path = os.fspath(path)
+    tmp = path + ".tmp.npz"
+    state = {f"state_{name}": getattr(stepper, name) for name in STATE_FIELDS}
+    try:
+        np.savez(tmp, x=result.x, profile_initial=result.profile_initial, profile_final=result.profile_final,
+                 history=history if history is not None else np.zeros((0,) + result.profile_final.shape),
+                 simulations_done=result.simulations_done, factor=result.factor, passages=result.passages,
+                 cancelled=result.cancelled, params=_params_json(result.params),
+                 summaries=json.dumps(result.summaries), state_step_index=stepper.step_index, **state)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
