@@ -29,6 +29,7 @@ def test_simulate_json_contract(capsys, tmp_path):
     assert code == 0, err
     r = json.loads(out)
     assert set(r) == {"x_m", "force_longitudinal_N", "force_lateral_N", "force_vertical_N", "wear_x_m",
+                      "contact_loss_fraction", "largest_gap_m",
                       "wear_depth_m"}
     n = len(r["x_m"])
     assert abs(n - 4.8 / (142 / 3.6 * 2e-5)) < 1.5                   # one passage of 8 bays (4.8 m)
@@ -142,3 +143,16 @@ def test_sigint_saves_exits_130_and_resumes(tmp_path):
     full = subprocess.run(base + ["--out", str(tmp_path / "full.npz"), "--json"], capture_output=True, text=True,
                           env=env, timeout=600)
     assert json.loads(resumed.stdout)["profile_final_m"] == json.loads(full.stdout)["profile_final_m"]
+
+
+def test_loss_of_contact_is_reported_and_warned(capsys):
+    """A 1 mm roughness at 142 km/h lifts the wheel off (the static Hertz approach under 100 kN is
+    ~0.1 mm): the result reports the fraction of samples without contact and the gap, and stderr
+    warns. The 100 um case keeps contact (fraction 0, no warning)."""
+    rough = ["--speed-kmh", "142", "--wavelength-m", "0.1", "--amplitude-m", "1e-3"]
+    code, out, err = run_cli(capsys, "simulate", *rough, *FAST, "--model", "rigid", "--json")
+    r = json.loads(out)
+    assert code == 0 and 0.05 < r["contact_loss_fraction"] < 1.0 and r["largest_gap_m"] > 1e-6
+    assert "lost contact on" in err and err.count("\n") <= 2
+    code, out, err = run_cli(capsys, "simulate", *CASE, *FAST, "--model", "rigid", "--json")
+    assert json.loads(out)["contact_loss_fraction"] == 0.0 and "lost contact" not in err

@@ -43,6 +43,12 @@ def run(args) -> dict:
         where = f"; saved in {args.out} (continue with --resume)" if args.out else ""
         print(f"\nstopped after {result.simulations_done} of {int(k)} simulations{where}", file=sys.stderr)
         raise KeyboardInterrupt
+    lost = [x for x in result.summaries if max(x["contact_loss_fraction"]) > 0]
+    if lost:
+        worst = max(lost, key=lambda x: max(x["contact_loss_fraction"]))
+        print(f"corrcore: warning: contact was lost in {len(lost)} of {len(result.summaries)} simulations "
+              f"(at most {100 * max(worst['contact_loss_fraction']):.1f} % of the samples, largest gap "
+              f"{max(worst['largest_gap_m']) * 1e6:.1f} um)", file=sys.stderr)
     out = result.to_dict(0)
     out["growth"] = growth_figures(result.x, result.profile_initial[0], result.profile_final[0], args.wavelength_m)
     return out

@@ -4,9 +4,10 @@
         [--bays N] [--dt S] [--lead-in L] [--out FILE.npz] --json
 
 prints ``{"x_m", "force_longitudinal_N", "force_lateral_N", "force_vertical_N", "wear_x_m",
-"wear_depth_m"}`` for the wheel at y = +0.75 m over one recorded passage: contact forces on the
+"wear_depth_m", "contact_loss_fraction", "largest_gap_m"}`` for the wheel at y = +0.75 m over one recorded passage: contact forces on the
 wheel from the rail (contact frame) at every time step, and the Archard wear depth along the rail
-(the maximum across the railhead) after the passage. Sinusoidal roughness on both rails.
+(the maximum across the railhead) after the passage. Sinusoidal roughness on both rails. A loss of
+contact is reported (fraction of samples, largest gap) and warned about on stderr.
 """
 
 from __future__ import annotations
@@ -21,7 +22,21 @@ def run(args) -> dict:
     result = simulate(params, profile)
     if args.out:
         result.save(args.out)
-    return result.to_dict(0)
+    warn_contact_loss(result.summary())
+    out = result.to_dict(0)
+    out.update(result.contact_loss(0))
+    return out
+
+
+def warn_contact_loss(summary: dict, where: str = "") -> None:
+    """One line on stderr per wheel that lost contact (the Hertz spring does not pull)."""
+    import sys
+    for w in (0, 1):
+        s = summary[f"wheel{w}"]
+        if s["contact_loss_fraction"] > 0:
+            print(f"corrcore: warning: wheel {w} lost contact on {100 * s['contact_loss_fraction']:.1f} % of the "
+                  f"samples{where} (largest gap {s['largest_gap_m'] * 1e6:.1f} um): the roughness is too large "
+                  "for a continuous contact", file=sys.stderr)
 
 
 def format_text(result: dict) -> str:

@@ -162,7 +162,10 @@ def evolve(params: SimulationParameters, profile: RailProfile, simulations: int,
         done = k
         s = res.summary()
         summaries.append({"simulation": k, "wear_max_m": [s["wheel0"]["wear_max_m"], s["wheel1"]["wear_max_m"]],
-                          "normal_amplitude_N": [s["wheel0"]["normal_amplitude_N"], s["wheel1"]["normal_amplitude_N"]]})
+                          "normal_amplitude_N": [s["wheel0"]["normal_amplitude_N"], s["wheel1"]["normal_amplitude_N"]],
+                          "contact_loss_fraction": [s["wheel0"]["contact_loss_fraction"],
+                                                    s["wheel1"]["contact_loss_fraction"]],
+                          "largest_gap_m": [s["wheel0"]["largest_gap_m"], s["wheel1"]["largest_gap_m"]]})
         if keep_history:
             history.append(prof.height.copy())
         result = _result(params, prof, profile, done, factor, summaries, t0)

@@ -75,6 +75,14 @@ class SimulationResult:
                 "force_vertical_N": self.normal_force(wheel).tolist(),
                 "wear_x_m": self.wear_x.tolist(), "wear_depth_m": self.wear_along(wheel).tolist()}
 
+    def contact_loss(self, wheel: int = 0) -> dict:
+        """Loss of contact over the passage: the fraction of samples with zero normal force and the
+        largest gap (m, the negative Hertz approach while out of contact; 0 if never lost)."""
+        n = self.normal_force(wheel)
+        lost = n <= 0.0
+        gap = float(max(0.0, -self._col(KN.REC_DELTA, wheel)[lost].min())) if lost.any() else 0.0
+        return {"contact_loss_fraction": float(lost.mean()), "largest_gap_m": gap}
+
     def summary(self) -> dict:
         out = {"speed_m_s": self.params.speed, "wheelset_model": self.params.wheelset_model,
                "cyclic_length_m": self.length, **self.info}
@@ -84,7 +92,8 @@ class SimulationResult:
                                 "lateral_amplitude_N": self.amplitude("lateral", w),
                                 "normal_mean_N": float(self.normal_force(w).mean()),
                                 "wear_max_m": float(self.wear_along(w).max()),
-                                "wear_mean_m": float(self.wear_along(w).mean())}
+                                "wear_mean_m": float(self.wear_along(w).mean()),
+                                **self.contact_loss(w)}
         return out
 
     @classmethod
