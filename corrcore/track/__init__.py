@@ -4,7 +4,9 @@ discrete railpads, flexible (or rigid) sleepers on ballast, all as modal substru
 Main entry points:
     TrackParameters, table1()          parameters (Table 1 preset), JSON I/O
     build_track(params) -> TrackModel  modal model: K, C (unit mass), rows at railhead points
-    track_receptance(model, f, ...)    frequency-domain receptance, TrackReceptance result
+    track_receptance(model, f, ...)    frequency-domain receptance, TrackReceptance result:
+                                       track='ring' (the model's N bays) or 'infinite' (the infinite
+                                       periodic track, Bloch integral, corrcore.track.infinite)
     NewmarkStepper, run_moving_load    time domain; track_arrays() for numba kernels
 
 Axes: x along the track, y lateral (rail 0 at y = +a), z vertical up. SI units.

@@ -158,3 +158,194 @@ def solve_batched(A, B, X):
                 for k in range(c + 1, n):
                     s -= M[c, k] * X[b, k, j]
                 X[b, c, j] = s * inv
+
+
+# ---- infinite periodic track (corrcore.track.infinite) ----------------------------------------------
+# A rail motion is described by par = (is_torsion, E I, kappa G A, rho A, rho I); for torsion
+# (1, 0, G J, rho I_p, 0). cut[motion, branch] = largest kept |k| (rad/m), < 0 if the branch is absent.
+
+@njit(cache=True, nogil=True)
+def rail_dispersion(par, branch, k):
+    """(omega_b^2, w_b) at wavenumber |k| (rad/m): Timoshenko (or torsion) dispersion root of
+    ``branch`` and the inverse modal mass per length w_b = 1 / m_b (see corrcore.track.infinite)."""
+    k = abs(k)
+    if par[0] > 0.5:
+        return par[2] / par[3] * k * k, 1.0 / par[3]
+    EI, kGA, rA, rI = par[1], par[2], par[3], par[4]
+    k2 = k * k
+    b = rA * (EI * k2 + kGA) + rI * kGA * k2
+    c = kGA * EI * k2 * k2
+    disc = np.sqrt(max(b * b - 4.0 * rA * rI * c, 0.0))
+    w2 = 2.0 * c / (b + disc) if branch == 0 else (b + disc) / (2.0 * rA * rI)
+    if k == 0.0:
+        return w2, (1.0 / rA if branch == 0 else 0.0)
+    num = (kGA * k) ** 2
+    s = kGA * k2 - rA * w2
+    return w2, num / (rA * num + rI * s * s)
+
+
+@njit(cache=True, nogil=True)
+def rail_dispersion_many(par, branch, k, w2, wt):
+    """rail_dispersion at every wavenumber of k (rad/m); fills w2 and wt."""
+    for i in range(k.size):
+        w2[i], wt[i] = rail_dispersion(par, branch, k[i])
+
+
+@njit(cache=True, nogil=True)
+def _solve_inplace(M, R):
+    """Solve M X = R in place (R becomes X) by Gaussian elimination with partial pivoting."""
+    n, m = R.shape
+    for c in range(n):
+        p = c
+        big = abs(M[c, c].real) + abs(M[c, c].imag)         # 1-norm pivoting: no hypot
+        for r in range(c + 1, n):
+            v = abs(M[r, c].real) + abs(M[r, c].imag)
+            if v > big:
+                big = v
+                p = r
+        if p != c:
+            for j in range(n):
+                M[c, j], M[p, j] = M[p, j], M[c, j]
+            for j in range(m):
+                R[c, j], R[p, j] = R[p, j], R[c, j]
+        inv = 1.0 / M[c, c]
+        for r in range(c + 1, n):
+            fac = M[r, c] * inv
+            if fac != 0:
+                for j in range(c + 1, n):
+                    M[r, j] -= fac * M[c, j]
+                for j in range(m):
+                    R[r, j] -= fac * R[c, j]
+    for c in range(n - 1, -1, -1):
+        inv = 1.0 / M[c, c]
+        for j in range(m):
+            s = R[c, j]
+            for k in range(c + 1, n):
+                s -= M[c, k] * R[k, j]
+            R[c, j] = s * inv
+
+
+@njit(cache=True, nogil=True)
+def bloch_cell(omega, G_s, Z, fidx, mu, par, cut, n_harm, zeta, d, Phi, Pinv, E, xs, c_out, c_in,
+               rail, rail_in, out):
+    """out[i] = (H(mu_i) + H(-mu_i)) / 2, the unit-cell receptance of eq. (6) of
+    corrcore.track.infinite at omega[fidx[i]] (rad/s) and Bloch phase mu_i in [0, pi].
+
+    G_s (n_f, 6, 6), Z (n_f, 6): sleeper seat receptance and pad impedance per frequency;
+    E[p, m + M] = exp(2 pi i m x_p / d) for the points xs = (x_in, x_out, x_out - x_in), |m| <= M;
+    Phi, Pinv: foot coefficients (3 comps, 3 motions) and their inverse. K0 is block diagonal
+    and g, beta (h, alpha) live on the input (output) rail only, which the loops exploit."""
+    M_max = (E.shape[1] - 1) // 2
+    sums = np.zeros((3, 7), dtype=np.complex128)          # per motion: S, (C, S) at x_in, x_out, dx
+    kap = np.zeros(3, dtype=np.complex128)
+    ph = np.zeros(3, dtype=np.complex128)
+    e_m = np.zeros(3, dtype=np.complex128)
+    G = np.zeros((6, 6), dtype=np.complex128)
+    Kb = np.zeros((3, 3), dtype=np.complex128)            # the 3 x 3 block of K0 (same on both rails)
+    A = np.zeros((6, 6), dtype=np.complex128)
+    g = np.zeros((3, 2), dtype=np.complex128)             # input rail block
+    h = np.zeros((3, 2), dtype=np.complex128)             # output rail block
+    al = np.zeros((3, 2), dtype=np.complex128)
+    R = np.zeros((6, 2), dtype=np.complex128)
+    t = np.zeros(2, dtype=np.complex128)
+    beta = np.zeros(3, dtype=np.complex128)
+    ri, ro = 3 * rail_in, 3 * rail
+    two_pi = 2.0 * np.pi
+    for i in range(mu.size):
+        f = fidx[i]
+        w = omega[f]
+        x = mu[i]
+        for p in range(3):
+            a = x * xs[p] / d
+            ph[p] = complex(np.cos(a), np.sin(a))
+        # ---- rail sums (2) over the regular harmonics; kappa of the explicit one
+        for mo in range(3):
+            for j in range(7):
+                sums[mo, j] = 0.0
+            for m in range(-n_harm[mo], n_harm[mo] + 1):
+                k = (x + two_pi * m) / d
+                first = True
+                for b in range(2):
+                    if cut[mo, b] < 0.0 or abs(k) > cut[mo, b] or (b == 0 and m == 0):
+                        continue
+                    if first:
+                        for p in range(3):
+                            e_m[p] = ph[p] * E[p, m + M_max]
+                        first = False
+                    w2, wt = rail_dispersion(par[mo], b, k)
+                    q = wt / (w2 - w * w + 2j * zeta * np.sqrt(w2) * w)
+                    sums[mo, 0] += q
+                    for p in range(3):
+                        sums[mo, 1 + 2 * p] += q * e_m[p].real
+                        sums[mo, 2 + 2 * p] += q * e_m[p].imag
+            w2, wt = rail_dispersion(par[mo], 0, x / d)
+            kap[mo] = d * (w2 - w * w + 2j * zeta * np.sqrt(w2) * w) / wt
+        # ---- G = rail (regular, per rail) + sleeper; Kb = Phi^-T diag(kappa) Phi^-1
+        for r in range(6):
+            for c in range(6):
+                G[r, c] = G_s[f, r, c]
+        for r in range(3):
+            for c in range(3):
+                sg = 0.0j
+                sk = 0.0j
+                for mo in range(3):
+                    sg += Phi[r, mo] * sums[mo, 0] * Phi[c, mo]
+                    sk += Pinv[mo, r] * kap[mo] * Pinv[mo, c]
+                G[r, c] += sg / d
+                G[3 + r, 3 + c] += sg / d
+                Kb[r, c] = sk
+        # ---- A = K0 + Z + K0 G Z
+        for blk in range(2):
+            o = 3 * blk
+            for r in range(3):
+                for c in range(6):
+                    acc = 0.0j
+                    for k in range(3):
+                        acc += Kb[r, k] * G[o + k, c]
+                    A[o + r, c] = acc * Z[f, c]
+                for c in range(3):
+                    A[o + r, o + c] += Kb[r, c]
+                A[o + r, o + r] += Z[f, o + r]
+        # ---- right-hand sides K0 g + beta for +mu (column 0) and -mu (column 1); h, alpha, t
+        a_in, a_out = x / d * xs[0], x / d * xs[1]
+        for s in range(2):
+            sg = 1.0 if s == 0 else -1.0
+            e0_in = complex(np.cos(a_in), -sg * np.sin(a_in))
+            e0_out = complex(np.cos(a_out), sg * np.sin(a_out))
+            t[s] = 0.0
+            for c in range(3):
+                g[c, s] = 0.0
+                h[c, s] = 0.0
+                al[c, s] = 0.0
+            for c in range(3):
+                beta[c] = 0.0
+            for mo in range(3):
+                e_in = (sums[mo, 1] - 1j * sg * sums[mo, 2]) / d
+                e_out = (sums[mo, 3] + 1j * sg * sums[mo, 4]) / d
+                if rail == rail_in:
+                    t[s] += c_out[mo] * c_in[mo] * (sums[mo, 5] + 1j * sg * sums[mo, 6]) / d
+                for c in range(3):
+                    g[c, s] += Phi[c, mo] * e_in * c_in[mo]
+                    h[c, s] += c_out[mo] * e_out * Phi[c, mo]
+                    beta[c] += Pinv[mo, c] * e0_in * c_in[mo]
+                    al[c, s] += Pinv[mo, c] * e0_out * c_out[mo]
+            for r in range(6):
+                R[r, s] = 0.0
+            for r in range(3):
+                acc = beta[r]
+                for k in range(3):
+                    acc += Kb[r, k] * g[k, s]
+                R[ri + r, s] = acc
+        _solve_inplace(A, R)                                  # R = delta
+        # ---- H = t - h Z delta + alpha (delta + G Z delta - g), output rail rows only
+        res = 0.0j
+        for s in range(2):
+            acc = t[s]
+            for r in range(3):
+                gzd = 0.0j
+                for k in range(6):
+                    gzd += G[ro + r, k] * Z[f, k] * R[k, s]
+                gin = g[r, s] if rail == rail_in else 0.0j
+                acc += -h[r, s] * Z[f, ro + r] * R[ro + r, s] + al[r, s] * (R[ro + r, s] + gzd - gin)
+            res += acc
+        out[i] = 0.5 * res

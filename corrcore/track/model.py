@@ -33,7 +33,7 @@ from functools import cached_property
 import numpy as np
 
 from corrcore.errors import InputError
-from corrcore.track.parameters import TrackParameters
+from corrcore.track.parameters import RailPad, RailSection, TrackParameters
 from corrcore.track.rail import (LATERAL, TORSION, VERTICAL, RailModes, foot_coefficients,
                                  head_coefficients, rail_modes, residual_pairs)
 from corrcore.track.sleeper import SleeperModes, sleeper_modes
@@ -164,14 +164,7 @@ class TrackModel:
         truncated rail modes at the rail seat (its own point), k_eff = k / (1 + R k),
         c_eff = c / (1 + R k)^2 (first order in omega R c, which is < 0.05 up to 3 kHz for Table 1).
         This is the static (residual-flexibility) correction of the rail truncation at the pads."""
-        pad = self.params.pad
-        k = np.array([pad.stiffness_vertical, pad.stiffness_lateral, pad.stiffness_rotational])
-        c = np.array([pad.damping_vertical, pad.damping_lateral, pad.damping_rotational])
-        Rv, Rl, Rt = self.residual_motion([0.0])[:, 0]
-        h_f = self.rail.section.foot_below_shear_centre
-        R = np.array([Rv, Rl + h_f**2 * Rt, Rt])
-        g = 1.0 + R * k
-        return k / g, c / g**2
+        return pad_in_series(self.params.pad, self.rail.section, self.residual_motion([0.0])[:, 0])
 
     # ---- assembled matrices ------------------------------------------------------------------
     def seat_operator(self) -> np.ndarray:
@@ -256,6 +249,19 @@ class TrackModes:
 
     def to_dict(self) -> dict:
         return {"frequency_hz": self.frequency_hz.tolist(), "damping_ratio": self.damping_ratio.tolist()}
+
+
+def pad_in_series(pad: RailPad, section: RailSection, residual) -> tuple[np.ndarray, np.ndarray]:
+    """Pad stiffness and damping (vertical, lateral, rotational) in series with the static residual
+    ``residual`` = (R_v, R_l, R_t) of the truncated rail modes at the rail seat (m/N, m/N,
+    rad/(N m)): R_seat = (R_v, R_l + h_f^2 R_t, R_t) at the foot, k_eff = k / (1 + R k),
+    c_eff = c / (1 + R k)^2 (see :meth:`TrackModel.pad_coefficients`)."""
+    k = np.array([pad.stiffness_vertical, pad.stiffness_lateral, pad.stiffness_rotational])
+    c = np.array([pad.damping_vertical, pad.damping_lateral, pad.damping_rotational])
+    Rv, Rl, Rt = residual
+    h_f = section.foot_below_shear_centre
+    g = 1.0 + np.array([Rv, Rl + h_f**2 * Rt, Rt]) * k
+    return k / g, c / g**2
 
 
 def _check_rail(rail):

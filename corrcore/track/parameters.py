@@ -208,7 +208,8 @@ class TrackParameters:
         truncation: receptance within 1.6 % below 1.5 kHz, 3 % below 2 kHz, 8 % below 3 kHz
         (tests/test_track_receptance.py); raise it for work above 2 kHz.
         Note: with an odd n_bays the ring has no Bloch wave of phase pi, so the pinned-pinned peak
-        lies a few % low (11 bays: 1032 Hz against 1070 Hz for an isolated load on a long track).
+        lies a few % low (11 bays: 1032 Hz against 1069 Hz on the infinite track,
+        ``track_receptance(..., track='infinite')``).
     sleeper_max_frequency_hz Hz   6000: free-free sleeper modes kept (rigid modes always kept).
     friction_coefficient     -    0.3  Table 1 (wheel-rail; stored with the preset, used by contact).
     """

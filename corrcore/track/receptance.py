@@ -17,6 +17,10 @@ All sleepers are identical and equally spaced on the ring, so the (6N x 6N) oper
 circulant in the sleeper index: a DFT over the sleepers (Bloch waves of the periodic track, e.g.
 Mead, J. Sound Vib. 1996) splits it into N independent 6 x 6 solves per frequency. :func:`receptance_direct` solves the assembled modal
 system instead and is used as the slow reference in the tests.
+
+The ring phases 2 pi j / N sample the Bloch phase of the infinite periodic track; ``track='infinite'``
+integrates over it instead (:mod:`corrcore.track.infinite`): the receptance of the real track,
+the limit N -> infinity of the ring.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from corrcore.errors import InputError, check_range
 from corrcore.track import _kernels
 from corrcore.track.model import TrackModel, _check_rail
 from corrcore.track.rail import foot_coefficients, head_coefficients
+from corrcore.track.sleeper import SleeperModes
 
 _CHUNK = 256
 _F_DIRECT = 0.5      # Hz; below it the assembled system is solved directly (see track_receptance)
@@ -42,10 +47,12 @@ class TrackReceptance:
     frequency_hz: np.ndarray
     H: np.ndarray
     description: dict = field(default_factory=dict)
+    n_phase: np.ndarray | None = None      # infinite track: Bloch phases used per frequency
 
     def to_dict(self) -> dict:
+        extra = {} if self.n_phase is None else {"n_phase": self.n_phase.tolist()}
         return {"frequency_hz": self.frequency_hz.tolist(), "H_abs": np.abs(self.H).tolist(),
-                "H_phase_deg": np.degrees(np.angle(self.H)).tolist(), **self.description}
+                "H_phase_deg": np.degrees(np.angle(self.H)).tolist(), **self.description, **extra}
 
     def save(self, path) -> None:
         with open(path, "w", encoding="utf-8") as fh:
@@ -102,8 +109,6 @@ class _Coupled:
             self.pairs.append((m.wavenumber[cos], m.omega[cos], m.amplitude[cos] ** 2))
         self.foot = np.array(foot_coefficients(rail.section))               # (3 comps, 3 motions)
         self.kp, self.cp = model.pad_coefficients()
-        sl = model.sleeper
-        self.S = sl.seat_rows.reshape(6, sl.count)
 
     def T(self, dx, omega):
         """(3 motions, n_omega, len(dx)) rail transfer functions."""
@@ -115,26 +120,43 @@ class _Coupled:
 
     def sleeper_G(self, omega):
         """(n_omega, 6, 6) sleeper receptance at its seats (rail 0: z, y, beta; rail 1: z, y, beta)."""
-        sl = self.model.sleeper
-        Z = sl.K[None] + 1j * omega[:, None, None] * sl.C[None] - omega[:, None, None] ** 2 * np.eye(sl.count)[None]
-        X = _solve(Z, np.broadcast_to(self.S.T.astype(complex), (omega.size,) + self.S.T.shape))
-        return np.einsum("ik,fkj->fij", self.S, X)
+        return sleeper_seat_receptance(self.model.sleeper, omega)
+
+
+def sleeper_seat_receptance(sleeper: SleeperModes, omega) -> np.ndarray:
+    """(n_omega, 6, 6) receptance (m/N, rad/(N m)) of one sleeper on its ballast at its two rail
+    seats (rail 0: z, y, beta; rail 1: z, y, beta) at angular frequencies ``omega`` (rad/s)."""
+    S = sleeper.seat_rows.reshape(6, sleeper.count)
+    Z = sleeper.K[None] + 1j * omega[:, None, None] * sleeper.C[None] - omega[:, None, None] ** 2 * np.eye(sleeper.count)[None]
+    X = _solve(Z, np.broadcast_to(S.T.astype(complex), (omega.size,) + S.T.shape))
+    return np.einsum("ik,fkj->fij", S, X)
+
+
+TRACKS = ("ring", "infinite")
 
 
 def track_receptance(model: TrackModel, frequency_hz, position="midspan", direction: str = "vertical",
                      rail: int = 0, y_offset: float = 0.0, position_in=None, direction_in: str | None = None,
                      rail_in: int | None = None, y_offset_in: float | None = None,
-                     residual: bool = True) -> TrackReceptance:
+                     residual: bool = True, track: str = "ring", rtol: float | None = None,
+                     n_phase: int | None = None) -> TrackReceptance:
     """Receptance (m/N) of the railhead of ``rail`` at ``position`` in ``direction`` ('vertical' or
     'lateral') to a force on the railhead. The input defaults to the same point and direction
     (point receptance); give ``*_in`` for cross receptances (other direction, point or rail).
 
     ``y_offset``: lateral offset (m) on the head from the rail centre line; torsion makes it move.
     ``residual``: add the static flexibility of the rail modes above the truncation frequency.
+    ``track``: 'ring' = the cyclic track of ``model.n_bays`` bays (the model itself); 'infinite' =
+    the infinite periodic track with the same rails, pads and sleepers (Bloch-wave integral over
+    the phase, :mod:`corrcore.track.infinite`; ``model.n_bays`` is not used). For the infinite
+    track, ``rtol`` (default 1e-4) sets the adaptive phase quadrature, or ``n_phase`` a fixed rule;
+    ``n_phase`` of the result gives the phases used per frequency.
     """
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f < 0):
         raise InputError("frequency_hz must be a non-empty 1-D array of finite values >= 0 Hz")
+    if track not in TRACKS:
+        raise InputError(f"track = {track!r}: use 'ring' (cyclic track of n_bays bays) or 'infinite'")
     _check_rail(rail)
     rail_in = rail if rail_in is None else rail_in
     _check_rail(rail_in)
@@ -147,7 +169,44 @@ def track_receptance(model: TrackModel, frequency_hz, position="midspan", direct
     check_range("y_offset_in", y_in, -0.05, 0.05, unit="m")
     x_out = position_x(model, position)
     x_in = x_out if position_in is None else position_x(model, position_in)
+    desc = {"position_m": x_out, "direction": direction, "rail": rail, "y_offset_m": y_offset,
+            "position_in_m": x_in, "direction_in": direction_in, "rail_in": rail_in,
+            "y_offset_in_m": y_in, "flexible_sleepers": model.params.sleeper.flexible}
+    if track == "infinite":
+        return _infinite(model, f, x_out, direction, rail, y_offset, x_in, direction_in, rail_in, y_in,
+                         residual, rtol, n_phase, desc)
+    if rtol is not None or n_phase is not None:
+        raise InputError("rtol and n_phase set the phase quadrature of track='infinite'; "
+                         "the ring sums its n_bays phases exactly")
+    H = _ring(model, f, x_out, direction, rail, y_offset, x_in, direction_in, rail_in, y_in, residual)
+    desc.update({"track": f"ring of {model.n_bays} bays", "n_bays": model.n_bays})
+    return TrackReceptance(f, H, desc)
 
+
+def _infinite(model, f, x_out, direction, rail, y_offset, x_in, direction_in, rail_in, y_in, residual,
+              rtol, n_phase, desc) -> TrackReceptance:
+    """track_receptance of the infinite periodic track (corrcore.track.infinite)."""
+    from corrcore.track.infinite import RTOL, BlochCell, Points, infinite_receptance
+    rtol = RTOL if rtol is None else check_range("rtol", rtol, 1e-12, 0.1)
+    if n_phase is not None:
+        if isinstance(n_phase, bool) or not float(n_phase).is_integer():
+            raise InputError(f"n_phase = {n_phase!r} must be an integer in [8, 1000000]")
+        n_phase = int(check_range("n_phase", n_phase, 8, 1_000_000))
+    sec = model.rail.section
+    pts = Points(x_out, x_in, np.array(head_coefficients(sec, direction, y_offset)),
+                 np.array(head_coefficients(sec, direction_in, y_in)), rail, rail_in)
+    H, used, conv = infinite_receptance(BlochCell(model.params, model.sleeper), f, pts, rtol, n_phase, residual)
+    desc.update({"track": "infinite periodic", "n_bays": None,
+                 "quadrature": ("adaptive Gauss-Kronrod in the Bloch phase" if n_phase is None
+                                else "composite Gauss-Legendre in the Bloch phase"),
+                 "phase_rtol": rtol if n_phase is None else None,
+                 "n_phase_min": int(used.min()), "n_phase_max": int(used.max()),
+                 "converged": bool(conv.all())})
+    return TrackReceptance(f, H, desc, n_phase=used)
+
+
+def _ring(model, f, x_out, direction, rail, y_offset, x_in, direction_in, rail_in, y_in, residual) -> np.ndarray:
+    """Receptance of the N-bay ring: Bloch waves of the ring, one 6 x 6 solve per ring phase."""
     cp = _Coupled(model)
     sec = model.rail.section
     c_out = np.array(head_coefficients(sec, direction, y_offset))
@@ -190,10 +249,7 @@ def track_receptance(model: TrackModel, frequency_hz, position="midspan", direct
     if np.any(low):
         H[low] = receptance_direct(model, f[low], x_out, direction, rail, y_offset, x_in, direction_in,
                                    rail_in, y_in, residual)
-    desc = {"position_m": x_out, "direction": direction, "rail": rail, "y_offset_m": y_offset,
-            "position_in_m": x_in, "direction_in": direction_in, "rail_in": rail_in,
-            "y_offset_in_m": y_in, "n_bays": N, "flexible_sleepers": model.params.sleeper.flexible}
-    return TrackReceptance(f, H, desc)
+    return H
 
 
 def receptance_direct(model: TrackModel, frequency_hz, position="midspan", direction="vertical", rail=0,
