@@ -28,15 +28,27 @@ def test_registered_in_dispatcher():
 
 
 def test_json_answer_matches_library(run_cli):
+    # default: the infinite periodic track (Bloch integral), with the phases used per frequency
     code, out, err = run_cli("--position", "midspan", "--direction", "vertical", "--freqs-hz", "100:2000:5", "--json")
     assert code == 0 and err == ""
     data = json.loads(out)
-    assert set(data) >= {"frequency_hz", "H_abs", "H_phase_deg"}
+    assert set(data) >= {"frequency_hz", "H_abs", "H_phase_deg", "track", "n_phase"}
     assert data["frequency_hz"] == [100.0, 575.0, 1050.0, 1525.0, 2000.0]
-    ref = track_receptance(build_track(table1()), data["frequency_hz"])
+    assert data["track"] == "infinite periodic" and data["n_bays"] is None and data["converged"] is True
+    ref = track_receptance(build_track(table1()), data["frequency_hz"], track="infinite")
     # same computation: equal to round-off (1e-12)
     assert np.allclose(data["H_abs"], np.abs(ref.H), rtol=1e-12)
     assert np.allclose(data["H_phase_deg"], np.degrees(np.angle(ref.H)), atol=1e-9)
+    assert data["n_phase"] == ref.n_phase.tolist() and min(data["n_phase"]) >= 14
+
+
+def test_bays_gives_the_ring(run_cli):
+    code, out, _ = run_cli("--bays", "11", "--freqs-hz", "100:2000:3", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["track"] == "ring of 11 bays" and data["n_bays"] == 11 and "n_phase" not in data
+    ref = track_receptance(build_track(table1()), data["frequency_hz"])          # the ring, round-off
+    assert np.allclose(data["H_abs"], np.abs(ref.H), rtol=1e-12)
 
 
 def test_options(run_cli, tmp_path):
@@ -47,9 +59,15 @@ def test_options(run_cli, tmp_path):
     assert code == 0
     data = json.loads(out)
     assert data["n_bays"] == 13 and data["flexible_sleepers"] is False and data["direction"] == "lateral"
-    # text output without --json: a header line, a column line, one line per frequency
+    # the n_bays of a parameter file does not make a ring: only --bays does
+    code, out, _ = run_cli("--params", str(path), "--freqs-hz", "50:60:2", "--json")
+    assert code == 0 and json.loads(out)["track"] == "infinite periodic"
+    # text output without --json: a header line naming the track, a column line, one line per frequency
     code, out, _ = run_cli("--freqs-hz", "100:200:3")
-    assert code == 0 and len(out.strip().splitlines()) == 5
+    lines = out.strip().splitlines()
+    assert code == 0 and len(lines) == 5 and "infinite periodic track" in lines[0]
+    code, out, _ = run_cli("--bays", "22", "--freqs-hz", "100:200:3")
+    assert code == 0 and "ring of 22 bays" in out.splitlines()[0]
 
 
 @pytest.mark.parametrize("argv, word", [
