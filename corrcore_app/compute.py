@@ -243,14 +243,20 @@ def track_model(inputs: TrackInputs):
     return build_track(inputs.si())
 
 
-@functools.lru_cache(maxsize=16)
 def track_receptance_curves(inputs: TrackInputs, freqs_hz: tuple | None = None) -> dict:
-    """Vertical point receptance |H| (m/N) of the railhead at midspan and above a sleeper."""
+    """Vertical point receptance |H| (m/N) of the railhead at midspan and above a sleeper of the
+    infinite periodic track (Bloch-wave integral, corrcore.track.infinite): the real track, so the
+    number of bays of the app's cyclic track (the ring of the wear run) does not enter."""
+    return _infinite_track_curves(dataclasses.replace(inputs, n_bays=TrackInputs.n_bays), freqs_hz)
+
+
+@functools.lru_cache(maxsize=16)
+def _infinite_track_curves(inputs: TrackInputs, freqs_hz: tuple | None) -> dict:
     from corrcore.track import track_receptance
     f = TRACK_FREQS_HZ if freqs_hz is None else np.asarray(freqs_hz, float)
     model = track_model(inputs)
-    mid = track_receptance(model, f, position="midspan", direction="vertical")
-    above = track_receptance(model, f, position="sleeper", direction="vertical")
+    mid = track_receptance(model, f, position="midspan", direction="vertical", track="infinite")
+    above = track_receptance(model, f, position="sleeper", direction="vertical", track="infinite")
     return {"f": f, "midspan": np.abs(mid.H), "sleeper": np.abs(above.H)}
 
 

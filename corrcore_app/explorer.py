@@ -310,8 +310,8 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
         def apply(curves):
             self._last_track_inputs, self.track_curves = inputs, curves
             self.track.set_curves(curves)
-            self.track.figure.title.text = (f"Track receptance (vertical, railhead), cyclic track of "
-                                            f"{inputs.n_bays} bays of {inputs.sleeper_spacing_m:g} m")
+            self.track.figure.title.text = (f"Track receptance (vertical, railhead), infinite periodic track, "
+                                            f"sleepers every {inputs.sleeper_spacing_m:g} m")
         self._run("track", lambda: C.track_receptance_curves(inputs), apply)
 
     # -- 3D view --------------------------------------------------------------------------------
