@@ -273,7 +273,9 @@ def bloch_cell(omega, G_s, Z, fidx, mu, par, cut, n_harm, zeta, d, Phi, Pinv, E,
                             e_m[p] = ph[p] * E[p, m + M_max]
                         first = False
                     w2, wt = rail_dispersion(par[mo], b, k)
-                    q = wt / (w2 - w * w + 2j * zeta * np.sqrt(w2) * w)
+                    re, im = w2 - w * w, 2.0 * zeta * np.sqrt(w2) * w
+                    s_ = wt / (re * re + im * im)
+                    q = complex(re * s_, -im * s_)                  # wt / D without complex division
                     sums[mo, 0] += q
                     for p in range(3):
                         sums[mo, 1 + 2 * p] += q * e_m[p].real
