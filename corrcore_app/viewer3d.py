@@ -1,7 +1,8 @@
 """Viser 3D view: the wheelset surface deformed by a mode or a travelling wave, animated.
 
 One viser server per process (:func:`viser_hub`), started on first use on the port of
-``$CORRCORE_VISER_PORT`` (default 8097); viser silently takes the next free port if that one is
+``$CORRCORE_VISER_PORT`` (default 8097) and the interface ``$CORRCORE_VISER_HOST`` (default
+127.0.0.1, loopback only); viser silently takes the next free port if that one is
 busy, so the iframe URL is built from ``server.get_port()``. ``server.scene`` is shared by every
 browser tab: the 3D view shows what the last session asked for (the Campbell and receptance plots
 are per session).
@@ -26,6 +27,10 @@ import time
 import numpy as np
 
 DEFAULT_PORT = 8097
+DEFAULT_HOST = "127.0.0.1"
+"""Interface the viser server listens on unless ``$CORRCORE_VISER_HOST`` says otherwise: loopback,
+so the 3D view (which has no authentication) is not reachable from other machines by default.
+README "Limits and safety" explains how to serve on a network."""
 FPS = 30.0
 DISPLAY_HZ = 0.5
 ASSET = pathlib.Path(__file__).resolve().parent.parent / "assets" / "wheelset_mesh" / "paper_wheelset.ply"
@@ -270,12 +275,15 @@ class ViserHub:
     def __init__(self, port: int | None = None, host: str | None = None):
         import viser
         port = int(os.environ.get("CORRCORE_VISER_PORT", DEFAULT_PORT)) if port is None else port
-        host = os.environ.get("CORRCORE_VISER_HOST", "0.0.0.0") if host is None else host
+        host = os.environ.get("CORRCORE_VISER_HOST", DEFAULT_HOST) if host is None else host
         self.server = viser.ViserServer(host=host, port=port, label="Corrugation Explorer 3D", verbose=False)
         self.port = self.server.get_port()
         self.scene = WheelsetScene(self.server)
         self.geometry_key: str | None = None
-        print(f"Corrugation Explorer: 3D view (viser) at http://localhost:{self.port}", flush=True)
+        self.host = host
+        shown = "localhost" if host in ("127.0.0.1", "localhost", "::1") else host
+        print(f"Corrugation Explorer: 3D view (viser) at http://{shown}:{self.port} (listening on {host})",
+              flush=True)
 
     def stop(self) -> None:
         self.scene.stop()
