@@ -41,7 +41,7 @@ FORMAT = 1
 """Layout of an entry (arrays and meta keys below); part of the key."""
 
 DEFAULT_MAX_BYTES = 2 << 30
-"""Default bound of the cache folder, bytes (2 GiB: about 400 paper models at h = 20 mm)."""
+"""Default bound of the cache folder, bytes (2 GiB: about 700 paper models of 3 MB at h = 20 mm)."""
 
 PREFIX, SUFFIX = "wheelset-", ".npz"
 _MESH_ARRAYS = ("r_edges", "y_edges", "cells", "nodes", "elements", "node_grid")
