@@ -58,15 +58,16 @@ def geometry_key(preset: str, uploaded: dict | None = None) -> str:
     return preset
 
 
-def parse_geometry(text: str | bytes) -> dict:
-    """Parse and validate an uploaded geometry file (format in :mod:`corrcore.wheelset.geometry`)."""
-    from corrcore.wheelset import geometry_from_dict
-    try:
-        data = json.loads(text)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"the uploaded geometry is not valid JSON: {exc}") from None
-    geometry_from_dict(data)
-    return data
+def parse_geometry(text: str | bytes | None) -> dict:
+    """Parse and validate an uploaded geometry file (format in :mod:`corrcore.wheelset.geometry`).
+
+    InputError for an empty or oversized file, non-UTF-8 bytes, nested or malformed JSON, strings or
+    booleans where numbers belong (:func:`corrcore.wheelset.geometry.geometry_from_text`)."""
+    from corrcore.errors import parse_json_text
+    from corrcore.wheelset.geometry import geometry_from_text
+    what = "the uploaded geometry"
+    geometry_from_text(text, what)
+    return parse_json_text(text, what)
 
 
 def wheelset_model(key: str):

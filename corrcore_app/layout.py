@@ -36,7 +36,7 @@ class ExplorerLayout:
                 f"{len(r.branches)} branches; crossings: {marks or 'none'}")
 
     def _on_upload(self, event) -> None:
-        if not event.new:
+        if event.new is None:   # cleared; an empty file (b"") is parsed and refused with a message
             return
         try:
             data = C.parse_geometry(event.new)
