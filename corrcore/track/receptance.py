@@ -127,9 +127,13 @@ def sleeper_seat_receptance(sleeper: SleeperModes, omega) -> np.ndarray:
     """(n_omega, 6, 6) receptance (m/N, rad/(N m)) of one sleeper on its ballast at its two rail
     seats (rail 0: z, y, beta; rail 1: z, y, beta) at angular frequencies ``omega`` (rad/s)."""
     S = sleeper.seat_rows.reshape(6, sleeper.count)
-    Z = sleeper.K[None] + 1j * omega[:, None, None] * sleeper.C[None] - omega[:, None, None] ** 2 * np.eye(sleeper.count)[None]
-    X = _solve(Z, np.broadcast_to(S.T.astype(complex), (omega.size,) + S.T.shape))
-    return np.einsum("ik,fkj->fij", S, X)
+    out = np.empty((omega.size, 6, 6), complex)
+    for lo in range(0, omega.size, 1024):                      # chunks: bounded memory
+        om = omega[lo:lo + 1024, None, None]
+        Z = sleeper.K[None] + 1j * om * sleeper.C[None] - om**2 * np.eye(sleeper.count)[None]
+        X = _solve(Z, np.broadcast_to(S.T.astype(complex), (om.shape[0],) + S.T.shape))
+        out[lo:lo + 1024] = np.einsum("ik,fkj->fij", S, X)
+    return out
 
 
 TRACKS = ("ring", "infinite")
