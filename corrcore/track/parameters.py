@@ -14,7 +14,7 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 
-from corrcore.errors import InputError, check_range, read_json_file
+from corrcore.errors import InputError, check_integer, check_range, read_json_file
 
 
 def _positive(obj, names, *, allow_zero=()):
@@ -224,10 +224,7 @@ class TrackParameters:
     friction_coefficient: float = 0.3
 
     def __post_init__(self):
-        if isinstance(self.n_bays, bool) or not float(self.n_bays).is_integer():
-            raise InputError(f"TrackParameters.n_bays = {self.n_bays!r} must be an integer >= 2")
-        check_range("TrackParameters.n_bays", self.n_bays, 2, 1000)
-        object.__setattr__(self, "n_bays", int(self.n_bays))
+        object.__setattr__(self, "n_bays", check_integer("TrackParameters.n_bays", self.n_bays, 2, 1000))
         check_range("TrackParameters.rail_max_frequency_hz", self.rail_max_frequency_hz, 10.0, 1e5, unit="Hz")
         check_range("TrackParameters.sleeper_max_frequency_hz", self.sleeper_max_frequency_hz, 0.0, 1e5, unit="Hz")
         check_range("TrackParameters.friction_coefficient", self.friction_coefficient, 0.0, 2.0)
