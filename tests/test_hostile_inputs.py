@@ -115,7 +115,7 @@ CLI = [
     ("file", ["track-receptance", "--params", "{d}/latin1.json"], "is not UTF-8"),
     ("file", ["track-receptance", "--params", "{d}/nested.json"], "nested too deeply"),
     ("file", ["track-receptance", "--params", "{d}/track_bool.json"], "n_bays = True"),
-    ("file", ["track-receptance", "--params", "{d}/track_str.json"], "'no'"),
+    ("file", ["track-receptance", "--params", "{d}/track_str.json"], "n_bays = 'no' is not a number"),
 ]
 
 
