@@ -15,13 +15,14 @@ from corrcore.simulation import _kernels as KN
 from _simulation_fixtures import small_stepper_factory  # noqa: E402,F401  (fixture)
 
 
-@pytest.mark.parametrize("journal_mass", [0.0, 616.5])
-def test_suspension_bounce_matches_exact_solution(small_stepper_factory, journal_mass):
+@pytest.mark.parametrize("journal_mass", [0.0, "table2"])
+def test_suspension_bounce_matches_exact_solution(small_stepper_factory, paper_model, journal_mass):
     """Rigid wheelset lifted 5 mm off the rails (no load): free oscillation on the primary suspension,
     a damped oscillator per mode. Compared with the exact solution x(t) = expm(A t) x0 of the same
     linear 6-DOF system (scipy.linalg.expm), 1e-5 of the amplitude; its bounce frequency is
-    sqrt(2 k_z / m) with m = 1 / Phi_z^2 + 2 m_journal (1e-9; with 616.5 kg per journal m is Table 2's
+    sqrt(2 k_z / m) with m = 1 / Phi_z^2 + 2 m_journal (1e-9; with journal_mass="table2" m is Table 2's
     2700 kg)."""
+    from corrcore.simulation.coupled import table2_journal_mass
     st = small_stepper_factory("rigid", amplitude=0.0, journal_mass=journal_mass)
     s = st.system
     s.fw_load = np.zeros_like(s.fw_load)
@@ -40,7 +41,8 @@ def test_suspension_bounce_matches_exact_solution(small_stepper_factory, journal
     st.at[:] = 0.0
     st.n_prev[:] = 0.0
     omega2 = s.Kw[j, j] / s.M[j, j]
-    mass = 1 / phi_z**2 + 2 * journal_mass
+    m_j = table2_journal_mass(paper_model) if journal_mass == "table2" else journal_mass
+    mass = 1 / phi_z**2 + 2 * m_j
     assert omega2 == pytest.approx(2 * s.params.suspension.stiffness_z / mass, rel=1e-9)
     if journal_mass:
         assert mass == pytest.approx(2700.0, rel=1e-3)
