@@ -68,7 +68,7 @@ def test_evolve_json_contract_and_progress(capsys, tmp_path):
     (["--speed-kmh", "100", "--wavelength-m", "0.12345678", "--amplitude-m", "1e-4"], ["cannot be made periodic"]),
     (["--speed-kmh", "100", "--wavelength-m", "0.156", "--amplitude-m", "1e-4", "--bays", "11"], ["not periodic"]),
     (["--speed-kmh", "100", "--wavelength-m", "0.1", "--amplitude-m", "1e-4", "--bays", "2"],
-     ["--bays = 2", "[8, 200]"]),
+     ["--bays = 2", "[8, 60]"]),
     (["--speed-kmh", "100", "--wavelength-m", "0.1", "--amplitude-m", "1e-4", "--journal-mass", "heavy"],
      ["--journal-mass = 'heavy'"]),
     (["--speed-kmh", "100", "--wavelength-m", "0.1", "--amplitude-m", "1e-4", "--damping-ratio", "2"],
@@ -156,3 +156,25 @@ def test_loss_of_contact_is_reported_and_warned(capsys):
     assert "lost contact on" in err and err.count("\n") <= 2
     code, out, err = run_cli(capsys, "simulate", *CASE, *FAST, "--model", "rigid", "--json")
     assert json.loads(out)["contact_loss_fraction"] == 0.0 and "lost contact" not in err
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--bays", "200"], ["--bays = 200", "[8, 60]"]),
+    (["--dt", "1e-7"], ["time steps", "more than the limit of 5e+06", "dt 1e-07 s"]),
+    (["--speed-kmh", "1"], ["time steps", "speed 1 km/h"]),
+    (["--lead-in", "100"], ["--lead-in = 100", "[0, 40]"]),
+])
+def test_work_is_bounded_before_anything_is_built(capsys, extra, words):
+    """Hostile sizes (hardening issue, item 1): refused in one line naming the estimate and the limit,
+    within a second, before the track or the wheelset is built."""
+    import time
+    base = ["--speed-kmh", "142", "--wavelength-m", "0.1", "--amplitude-m", "1e-4"]
+    args = base + extra
+    if "--speed-kmh" in extra:
+        args = extra + base[2:]
+    t0 = time.perf_counter()
+    code, out, err = run_cli(capsys, "simulate", *args)
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert time.perf_counter() - t0 < 2.0
+    for w in words:
+        assert w in err

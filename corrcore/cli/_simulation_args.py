@@ -48,6 +48,7 @@ def check_out_path(path) -> None:
 def case_from_args(args):
     """(SimulationParameters, RailProfile) from the parsed arguments; InputError on bad input."""
     check_out_path(getattr(args, "out", None))
+    from corrcore.simulation.integrator import MAX_COUPLED_BAYS
     from corrcore.simulation.parameters import MAX_LEAD_IN, SimulationParameters
     from corrcore.simulation.roughness import MAX_AMPLITUDE, MIN_BAYS, periodic_bays, sinusoid
     from corrcore.track import table1
@@ -61,7 +62,7 @@ def case_from_args(args):
     if args.bays is None:
         bays = periodic_bays(lam, spacing)
     else:
-        bays = int(check_range("--bays", args.bays, MIN_BAYS, 200))
+        bays = int(check_range("--bays", args.bays, MIN_BAYS, MAX_COUPLED_BAYS))
     length = bays * spacing
     if lam < 0.01 or lam > length:
         raise InputError(f"--wavelength-m = {lam:g} m is outside the valid range [0.01, {length:g}] m "

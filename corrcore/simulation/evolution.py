@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corrcore.errors import InputError, check_range
-from corrcore.simulation.integrator import build, lead_in_cycles
+from corrcore.simulation.integrator import build, check_work, lead_in_cycles
 from corrcore.simulation.parameters import SimulationParameters
 from corrcore.simulation.roughness import RailProfile
 from corrcore.simulation.wear_passage import record_passage
@@ -122,6 +122,7 @@ def evolve(params: SimulationParameters, profile: RailProfile, simulations: int,
     if not isinstance(profile, RailProfile):
         raise InputError(f"profile must be a RailProfile, got {type(profile).__name__}")
     prof = profile.copy()
+    check_work(params, prof, simulations)
     st = build(params, prof, wheelset_model, track)
     history, summaries = [], []
     done = 0

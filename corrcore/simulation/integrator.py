@@ -133,6 +133,35 @@ def lead_in_cycles(params, profile, length: float) -> float:
     return float(min(max(math.ceil(rings), 1), MAX_LEAD_IN))
 
 
+MAX_STEPS = 5e6
+"""Most time steps of one simulate() or evolve() call (lead-in + recorded passages): about 5 min at
+the measured ~60 us per step. The paper cases: 1.5e5 (one passage), 1.8e6 (100-simulation evolution)."""
+MAX_COUPLED_BAYS = 60
+"""Most sleeper bays of the ring in a coupled run: the track's dense matrices grow as the square of
+the coordinates (about 53 per bay with rail modes to 6 kHz): 60 bays ~ 3200 coordinates, 3 x 80 MB."""
+
+
+def check_work(params, profile, passages: int) -> int:
+    """Estimate the time steps of a run of ``passages`` recorded passages after the lead-in and refuse,
+    before anything is built, a ring or a step count beyond the limits (InputError naming the
+    parameters, the estimate and the limit). Returns the estimated number of steps."""
+    from corrcore.errors import InputError
+    from corrcore.simulation.roughness import sleeper_spacing
+    bays = profile.length / sleeper_spacing()
+    if bays > MAX_COUPLED_BAYS + 1e-9:
+        raise InputError(f"bays = {bays:.0f}: a coupled run on more than {MAX_COUPLED_BAYS} bays "
+                         f"({MAX_COUPLED_BAYS * sleeper_spacing():g} m) needs too much memory; use a shorter ring")
+    per_passage = profile.length / (params.speed * params.dt)
+    lead = lead_in_cycles(params, profile, profile.length)
+    steps = (lead + passages) * per_passage
+    if steps > MAX_STEPS:
+        raise InputError(f"the run needs {steps:.3g} time steps ({lead:g} rings of lead-in + {passages} passages of "
+                         f"{per_passage:.3g} steps at speed {params.speed * 3.6:g} km/h, dt {params.dt:g} s), more than "
+                         f"the limit of {MAX_STEPS:.3g} (about 5 min): raise the speed or dt, or shorten the ring, "
+                         "the lead-in or the run")
+    return int(steps)
+
+
 def check_profile_on_track(profile, length: float) -> None:
     """InputError unless the profile's cyclic length is the track's (no silent stretching)."""
     from corrcore.errors import InputError

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corrcore.simulation import _kernels as KN
-from corrcore.simulation.integrator import Stepper, build, lead_in_cycles
+from corrcore.simulation.integrator import Stepper, build, check_work, lead_in_cycles
 from corrcore.simulation.parameters import SimulationParameters
 
 
@@ -139,6 +139,8 @@ def simulate(params: SimulationParameters, profile, wheelset_model=None, track=N
              stepper: Stepper | None = None) -> SimulationResult:
     """Static equilibrium at x = 0, lead-in of params.lead_in cyclic lengths (discarded), then
     params.passages recorded passages on ``profile`` (a RailProfile on the track's cyclic length)."""
+    if stepper is None:
+        check_work(params, profile, params.passages)
     st = stepper or build(params, profile, wheelset_model, track)
     n_lead = int(round(lead_in_cycles(params, st.profile, st.system.length) * st.steps_per_passage))
     if n_lead:
