@@ -117,8 +117,10 @@ def run():
     ev = evolve(params, profile, k, 1000, wheelset_model=ws)
     t_ev = time.perf_counter() - t0
     yield f"evolution: {k} simulations (build + lead-in + {k} passages)", t_ev, "s"
-    per = t_ev / (k + params.lead_in)
-    yield "evolution: 100 simulations x 1000, EXTRAPOLATED from the run above", per * (100 + params.lead_in), "s"
+    from corrcore.simulation.integrator import lead_in_cycles
+    lead = lead_in_cycles(params, profile, profile.length)
+    per = t_ev / (k + lead)
+    yield "evolution: 100 simulations x 1000, EXTRAPOLATED from the run above", per * (100 + lead), "s"
     if os.environ.get("CORRCORE_BENCH_FULL_EVOLUTION") == "1":
         t0 = time.perf_counter()
         evolve(params, profile, 100, 1000, wheelset_model=ws)
