@@ -41,10 +41,14 @@ PRESETS = ("paper", "thin-disc", "slender-shaft", "ring")
 
 @functools.lru_cache(maxsize=8)
 def _model_from_key(key: str):
-    from corrcore.wheelset import cached_model, geometry_from_dict, load_model
-    if key in PRESETS:
-        return load_model(key)
-    return cached_model(geometry_from_dict(json.loads(key)))
+    from corrcore_app.builds import model_for
+    return model_for(geometry_of_key(key))
+
+
+def geometry_of_key(key: str):
+    """The SolidGeometry of a geometry key (a preset name or uploaded JSON); InputError if invalid."""
+    from corrcore.wheelset import geometry_from_dict, preset_geometry
+    return preset_geometry(key) if key in PRESETS else geometry_from_dict(json.loads(key))
 
 
 def geometry_key(preset: str, uploaded: dict | None = None) -> str:
@@ -71,14 +75,11 @@ def parse_geometry(text: str | bytes | None) -> dict:
 
 
 def wheelset_model(key: str):
-    """The rotating model of a geometry key (cached in memory and on disk; seconds when new)."""
-    try:
-        return _model_from_key(key)
-    except InputError:
-        raise
-    except Exception as exc:  # a geometry the FE model cannot handle: tell the user, keep going
-        raise InputError(f"the wheelset model could not be built for this geometry: "
-                         f"{type(exc).__name__}: {exc}") from exc
+    """The rotating model of a geometry key: in memory, else from the model cache, else built in a
+    child process with memory and time limits (:mod:`corrcore_app.builds`; seconds when new).
+
+    InputError for the user's geometry and the app's limits; anything else is a bug and propagates."""
+    return _model_from_key(key)
 
 
 def rolling_radius(model) -> float:

@@ -1,8 +1,8 @@
 """The wear panel's computation: the coupled simulation of :mod:`corrcore.simulation`, in a subprocess.
 
 The simulation's numba kernels hold the GIL for a whole passage (seconds), so running them in a
-thread of the Panel server would freeze every session; they run in a subprocess instead
-(``python -m corrcore_app.wear``) and send small, plot-ready pieces back through a pipe:
+thread of the Panel server would freeze every session; they run in a child process instead (the
+``"wear"`` job of :mod:`corrcore_app.jobs`) and send small, plot-ready pieces back through a pipe:
 
     ("forces", data)    contact forces of wheel 0 over two sleeper bays, the chosen wheelset model
     ("rigid", data)     the same with the rigid wheelset (skipped when the model is rigid)
@@ -16,14 +16,6 @@ closing it (Cancel) terminates the process. Units: inputs in SI; outputs m, N (t
 from __future__ import annotations
 
 import dataclasses
-import os
-import pathlib
-import pickle
-import queue as queue_module
-import struct
-import subprocess
-import sys
-import threading
 
 import numpy as np
 
@@ -61,47 +53,42 @@ def _forces(result, spacing):
     return {"x": x, "longitudinal": fx, "lateral": fy, "vertical": fz}
 
 
-def _worker(inputs: WearInputs, out) -> None:
-    """Runs in the subprocess: simulate, simulate rigid, evolve; every piece goes to ``out``."""
-    try:
-        from corrcore.simulation.evolution import evolve
-        from corrcore.simulation.paper_cases import growth_figures
-        from corrcore.simulation.parameters import SimulationParameters
-        from corrcore.simulation.roughness import sinusoid
-        from corrcore.simulation.wear_passage import simulate
-        from corrcore.track import build_track
-        from corrcore_app import compute as C
+def wear_job(inputs: WearInputs, send) -> None:
+    """The ``"wear"`` job, in the child process: simulate, simulate rigid, evolve; each piece to ``send``."""
+    from corrcore.simulation.evolution import evolve
+    from corrcore.simulation.paper_cases import growth_figures
+    from corrcore.simulation.parameters import SimulationParameters
+    from corrcore.simulation.roughness import sinusoid
+    from corrcore.simulation.wear_passage import simulate
+    from corrcore.track import build_track
+    from corrcore_app import compute as C
 
-        model = C.wheelset_model(inputs.geometry_key)
-        track_params = inputs.track.si()
-        params = SimulationParameters(speed=inputs.speed_m_s, wheelset_model=inputs.model,
-                                      wheelset_damping_ratio=inputs.damping_ratio,
-                                      stress_stiffening=inputs.stress_stiffening)
-        track = build_track(track_params.replace(rail_max_frequency_hz=params.rail_max_frequency_hz))
-        spacing = track_params.sleeper.spacing
-        profile = sinusoid(track_params.n_bays * spacing, inputs.wavelength_m, inputs.amplitude_m,
-                           dx=params.wear_dx)
-        first = simulate(params, profile, model, track)
-        out.put(("forces", _forces(first, spacing)))
-        if inputs.model != "rigid":
-            rigid = simulate(params.replace(wheelset_model="rigid"), profile, model, track)
-            out.put(("rigid", _forces(rigid, spacing)))
-        out.put(("passage", {"x": first.wear_x, "wear": first.wear_along(0), "roughness": profile.height[0],
-                             "spacing": spacing, **passage_figures(first, inputs.wavelength_m)}))
+    model = C.wheelset_model(inputs.geometry_key)
+    track_params = inputs.track.si()
+    params = SimulationParameters(speed=inputs.speed_m_s, wheelset_model=inputs.model,
+                                  wheelset_damping_ratio=inputs.damping_ratio,
+                                  stress_stiffening=inputs.stress_stiffening)
+    track = build_track(track_params.replace(rail_max_frequency_hz=params.rail_max_frequency_hz))
+    spacing = track_params.sleeper.spacing
+    profile = sinusoid(track_params.n_bays * spacing, inputs.wavelength_m, inputs.amplitude_m,
+                       dx=params.wear_dx)
+    first = simulate(params, profile, model, track)
+    send(("forces", _forces(first, spacing)))
+    if inputs.model != "rigid":
+        rigid = simulate(params.replace(wheelset_model="rigid"), profile, model, track)
+        send(("rigid", _forces(rigid, spacing)))
+    send(("passage", {"x": first.wear_x, "wear": first.wear_along(0), "roughness": profile.height[0],
+                      "spacing": spacing, **passage_figures(first, inputs.wavelength_m)}))
 
-        def progress(k, total, result):
-            out.put(("profile", {"k": k, "total": total, "x": result.x, "spacing": spacing,
-                                 "change": result.profile_final[0] - result.profile_initial[0],
-                                 "passages": k * inputs.factor,
-                                 "growth": growth_figures(result.x, result.profile_initial[0],
-                                                          result.profile_final[0], inputs.wavelength_m)}))
-            return True
-        evolve(params, profile, inputs.simulations, inputs.factor, progress=progress, keep_history=False,
-               wheelset_model=model, track=track)
-        out.put(("done", None))
-    except BaseException as exc:  # reported to the session; the process ends here anyway
-        from corrcore.errors import InputError
-        out.put(("error", (isinstance(exc, InputError), f"{type(exc).__name__}: {exc}")))
+    def progress(k, total, result):
+        send(("profile", {"k": k, "total": total, "x": result.x, "spacing": spacing,
+                          "change": result.profile_final[0] - result.profile_initial[0],
+                          "passages": k * inputs.factor,
+                          "growth": growth_figures(result.x, result.profile_initial[0],
+                                                   result.profile_final[0], inputs.wavelength_m)}))
+        return True
+    evolve(params, profile, inputs.simulations, inputs.factor, progress=progress, keep_history=False,
+           wheelset_model=model, track=track)
 
 
 def passage_figures(result, wavelength) -> dict:
@@ -148,72 +135,11 @@ def total_steps(inputs: WearInputs) -> int:
     return (2 if inputs.model == "rigid" else 3) + inputs.simulations
 
 
-class _PipeOut:
-    """The subprocess side of the channel: length-prefixed pickles on stdout."""
-
-    def __init__(self, stream):
-        self.stream = stream
-
-    def put(self, item) -> None:
-        blob = pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL)
-        self.stream.write(struct.pack("<Q", len(blob)) + blob)
-        self.stream.flush()
-
-
-def _read_messages(stream, out: queue_module.Queue) -> None:
-    try:
-        while True:
-            head = stream.read(8)
-            if len(head) < 8:
-                break
-            out.put(pickle.loads(stream.read(struct.unpack("<Q", head)[0])))
-    finally:
-        out.put(None)
-
-
-def wear_steps(inputs: WearInputs, cancelled=lambda: False, poll_s: float = 0.25):
-    """Generator of (kind, data) pieces of a wear run (module docstring), from a subprocess
-    (``python -m corrcore_app.wear``, inputs pickled on its stdin, pieces on its stdout).
+def wear_steps(inputs: WearInputs, cancelled=lambda: False, poll_s: float = 0.1):
+    """Generator of (kind, data) pieces of a wear run (module docstring), from a child process
+    (:func:`corrcore_app.jobs.run_job`).
 
     ``cancelled()`` is polled while waiting: when it turns True the generator ends (and the process
     is terminated) without waiting for the current simulation to finish."""
-    from corrcore.errors import InputError
-    root = str(pathlib.Path(__file__).resolve().parent.parent)
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
-    proc = subprocess.Popen([sys.executable, "-m", "corrcore_app.wear"], stdin=subprocess.PIPE,
-                            stdout=subprocess.PIPE, env=env, cwd=root)
-    proc.stdin.write(pickle.dumps(inputs))
-    proc.stdin.close()
-    messages: queue_module.Queue = queue_module.Queue()
-    threading.Thread(target=_read_messages, args=(proc.stdout, messages), daemon=True).start()
-    try:
-        while True:
-            try:
-                item = messages.get(timeout=poll_s)
-            except queue_module.Empty:
-                if cancelled():
-                    return
-                continue
-            if item is None:
-                raise RuntimeError(f"the wear simulation process stopped (exit code {proc.wait()})")
-            kind, data = item
-            if kind == "done":
-                return
-            if kind == "error":
-                user, message = data
-                raise (InputError if user else RuntimeError)(message)
-            yield kind, data
-    finally:
-        if proc.poll() is None:
-            proc.terminate()
-        try:
-            proc.wait(5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
-
-if __name__ == "__main__":      # the subprocess of wear_steps
-    channel = _PipeOut(sys.stdout.buffer)
-    sys.stdout = sys.stderr      # a stray print must not corrupt the channel
-    _worker(pickle.loads(sys.stdin.buffer.read()), channel)
+    from corrcore_app.jobs import run_job
+    yield from run_job("wear", inputs, cancelled=cancelled, what="the wear simulation", poll_s=poll_s)

@@ -248,18 +248,29 @@ def _store(folder: pathlib.Path, path: pathlib.Path, model: RotatingModel, key: 
             pathlib.Path(tmp).unlink(missing_ok=True)
 
 
+def find_cached_model(geometry: SolidGeometry, element_size: float = DEFAULT_ELEMENT_SIZE,
+                      f_max_hz: float = DEFAULT_F_MAX_HZ, n_max: int | None = None,
+                      folder: pathlib.Path | None = None) -> RotatingModel | None:
+    """The model from the cache, or None: never builds (a process that must not build, such as the
+    app's server, reads what a child process built). ``folder`` defaults to :func:`cache_dir`."""
+    folder = cache_dir() if folder is None else pathlib.Path(folder)
+    if folder is None or not _private_folder(folder):
+        return None
+    key = model_key(geometry, element_size, f_max_hz, n_max)
+    path = folder / f"{PREFIX}{key}{SUFFIX}"
+    return _load(path, key) if os.path.lexists(path) else None
+
+
 def cached_model(geometry: SolidGeometry, element_size: float = DEFAULT_ELEMENT_SIZE,
                  f_max_hz: float = DEFAULT_F_MAX_HZ, n_max: int | None = None) -> RotatingModel:
     """:func:`build_model`, through the disk cache when it is enabled (module docstring)."""
     folder = cache_dir()
     if folder is None or not _private_folder(folder):
         return build_model(geometry, element_size, f_max_hz, n_max)
-    key = model_key(geometry, element_size, f_max_hz, n_max)
-    path = folder / f"{PREFIX}{key}{SUFFIX}"
-    if os.path.lexists(path):
-        model = _load(path, key)
-        if model is not None:
-            return model
+    model = find_cached_model(geometry, element_size, f_max_hz, n_max, folder)
+    if model is not None:
+        return model
     model = build_model(geometry, element_size, f_max_hz, n_max)
-    _store(folder, path, model, key)
+    key = model_key(geometry, element_size, f_max_hz, n_max)
+    _store(folder, folder / f"{PREFIX}{key}{SUFFIX}", model, key)
     return model
