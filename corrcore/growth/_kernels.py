@@ -1,0 +1,163 @@
+"""Numba kernels of the growth model (plain arrays in, results written in place).
+
+:func:`track_hill` evaluates eqs. (1)-(2) of :mod:`corrcore.growth.moving_track` for one speed and
+an array of roughness frequencies, for one or both mirror parities at once (the rail coordinates'
+terms are shared; only the sleeper and hence the pad condensation differ). nogil: the speeds of a
+map run in threads.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True)
+def _pad_condensation(G, z, W):
+    """W = Z (I + G Z)^-1 for a complex symmetric 3 x 3 G and diagonal Z = z (cofactor inverse)."""
+    a00 = 1.0 + G[0] * z[0]
+    a01 = G[3] * z[1]
+    a02 = G[4] * z[2]
+    a10 = G[3] * z[0]
+    a11 = 1.0 + G[1] * z[1]
+    a12 = G[5] * z[2]
+    a20 = G[4] * z[0]
+    a21 = G[5] * z[1]
+    a22 = 1.0 + G[2] * z[2]
+    b00 = a11 * a22 - a12 * a21
+    b01 = a02 * a21 - a01 * a22
+    b02 = a01 * a12 - a02 * a11
+    b10 = a12 * a20 - a10 * a22
+    b11 = a00 * a22 - a02 * a20
+    b12 = a02 * a10 - a00 * a12
+    b20 = a10 * a21 - a11 * a20
+    b21 = a01 * a20 - a00 * a21
+    b22 = a00 * a11 - a01 * a10
+    inv = 1.0 / (a00 * b00 + a01 * b10 + a02 * b20)
+    W[0, 0] = z[0] * b00 * inv
+    W[0, 1] = z[0] * b01 * inv
+    W[0, 2] = z[0] * b02 * inv
+    W[1, 0] = z[1] * b10 * inv
+    W[1, 1] = z[1] * b11 * inv
+    W[1, 2] = z[1] * b12 * inv
+    W[2, 0] = z[2] * b20 * inv
+    W[2, 1] = z[2] * b21 * inv
+    W[2, 2] = z[2] * b22 * inv
+
+
+@njit(cache=True, nogil=True)
+def track_hill(omega, speed, M, band, N, length, P, n_max, p, w2, cd, foot, rho, FR, RF, RR, p_start, blocks,
+               block_start, poles, residues, n_par, kp, cp, out):
+    """out[q, i, a, a', :, :] += H_q[m, m'] (5 x 4) at omega[i] for parity q < n_par (0 even, 1 odd),
+    m = a - M, m' = a' - M, |m - m'| <= band (the other blocks stay 0; see corrcore.growth.moving_track).
+
+    Output rows: (u_n, u_t2, i W u_x, i W u_t2, i W theta_n), W = Omega_n; input columns
+    (f_x, f_n, f_t2, m_n). Per coordinate c: FR = foot conj(rho)^T (3 x 4), RF = rho foot^T (4 x 3),
+    RR = rho conj(rho)^T (4 x 4); residues (n_par, n_pole, 6): sleeper seat receptance entries
+    (00, 11, 22, 01, 02, 12)."""
+    K = 2 * M + 1
+    om_l = 2.0 * np.pi * speed / length
+    nw = omega.size
+    G = np.empty(6, np.complex128)
+    z = np.empty(3, np.complex128)
+    W = np.empty((3, 3), np.complex128)
+    X = np.zeros((K, 3, 4), np.complex128)
+    Y = np.zeros((K, 4, 3), np.complex128)
+    Dd = np.zeros((K, 4, 4), np.complex128)
+    WX = np.zeros((K, 3, 4), np.complex128)
+    has = np.zeros(K, np.bool_)
+    Gr = np.empty(6, np.complex128)
+    for i in range(nw):
+        for n in range(-n_max, n_max + 1):
+            anyc = False
+            for a in range(K):
+                pa = (a - M) * N - n
+                has[a] = pa >= -P and pa <= P and p_start[pa + P + 1] > p_start[pa + P]
+                anyc = anyc or has[a]
+            if not anyc:
+                continue
+            Om = omega[i] + n * om_l
+            iOm = 1j * Om
+            om2 = Om * Om
+            b = (-n) % N
+            for s in range(6):
+                Gr[s] = 0.0
+            for q in range(block_start[b], block_start[b + 1]):
+                c = blocks[q]
+                dre = w2[c] - om2
+                dim = cd[c] * Om
+                den = 1.0 / (dre * dre + dim * dim)
+                d = (dre - 1j * dim) * den
+                f0, f1, f2 = foot[c, 0], foot[c, 1], foot[c, 2]
+                Gr[0] += f0 * f0 * d
+                Gr[1] += f1 * f1 * d
+                Gr[2] += f2 * f2 * d
+                Gr[3] += f0 * f1 * d
+                Gr[4] += f0 * f2 * d
+                Gr[5] += f1 * f2 * d
+            # rail-coordinate parts of the sidebands (shared by both parities)
+            for a in range(K):
+                if not has[a]:
+                    continue
+                pa = (a - M) * N - n
+                for s in range(3):
+                    for t in range(4):
+                        X[a, s, t] = 0.0
+                        Y[a, t, s] = 0.0
+                for s in range(4):
+                    for t in range(4):
+                        Dd[a, s, t] = 0.0
+                for c in range(p_start[pa + P], p_start[pa + P + 1]):
+                    dre = w2[c] - om2
+                    dim = cd[c] * Om
+                    den = 1.0 / (dre * dre + dim * dim)
+                    d = (dre - 1j * dim) * den
+                    for s in range(3):
+                        if foot[c, s] != 0.0:
+                            for t in range(4):
+                                X[a, s, t] += FR[c, s, t] * d
+                                Y[a, t, s] += RF[c, t, s] * d
+                    for s in range(4):
+                        for t in range(4):
+                            Dd[a, s, t] += RR[c, s, t] * d
+            for s in range(3):
+                z[s] = kp[s] + iOm * cp[s]
+            for par in range(n_par):
+                for s in range(6):
+                    G[s] = Gr[s]
+                for r in range(poles.shape[1]):
+                    g = 1.0 / (iOm - poles[par, r])
+                    for s in range(6):
+                        G[s] += residues[par, r, s] * g
+                _pad_condensation(G, z, W)
+                for a in range(K):
+                    if not has[a]:
+                        continue
+                    for s in range(3):
+                        for t in range(4):
+                            WX[a, s, t] = W[s, 0] * X[a, 0, t] + W[s, 1] * X[a, 1, t] + W[s, 2] * X[a, 2, t]
+                for a in range(K):
+                    if not has[a]:
+                        continue
+                    for a2 in range(max(0, a - band), min(K, a + band + 1)):
+                        if not has[a2]:
+                            continue
+                        for t in range(4):
+                            w0 = WX[a2, 0, t]
+                            w1 = WX[a2, 1, t]
+                            w2_ = WX[a2, 2, t]
+                            p0 = -(Y[a, 0, 0] * w0 + Y[a, 0, 1] * w1 + Y[a, 0, 2] * w2_)
+                            p1 = -(Y[a, 1, 0] * w0 + Y[a, 1, 1] * w1 + Y[a, 1, 2] * w2_)
+                            p2 = -(Y[a, 2, 0] * w0 + Y[a, 2, 1] * w1 + Y[a, 2, 2] * w2_)
+                            p3 = -(Y[a, 3, 0] * w0 + Y[a, 3, 1] * w1 + Y[a, 3, 2] * w2_)
+                            if a == a2:
+                                p0 += Dd[a, 0, t]
+                                p1 += Dd[a, 1, t]
+                                p2 += Dd[a, 2, t]
+                                p3 += Dd[a, 3, t]
+                            out[par, i, a, a2, 0, t] += p1
+                            out[par, i, a, a2, 1, t] += p2
+                            out[par, i, a, a2, 2, t] += iOm * p0
+                            out[par, i, a, a2, 3, t] += iOm * p2
+                            out[par, i, a, a2, 4, t] += iOm * p3
+    return out

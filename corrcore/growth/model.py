@@ -1,0 +1,249 @@
+"""The linear corrugation growth model on the coupled wheelset-track-contact system (issue 10).
+
+For a roughness z = A sin(k x) on both rails the contact forces, creepages and wear fluctuate with
+exp(i w t), w = V k, and, through the sleepers, at the sidebands w + m Omega_s (Omega_s = 2 pi V / d).
+With f_m = (Fx, N, Fy, Mz) of both contacts at sideband m (on the wheel, contact frame), the
+kinematics kappa = (delta_geo, xi, eta, phi) of the time simulation
+(:mod:`corrcore.simulation.kinematics.creepage`) linearised,
+
+    kappa_m = E (y_wheel - y_rail)_m + e_z z delta_m0,      y = (u_n, u_t2, v_x, v_t2, w_n),
+    delta_geo = -(du_n),  xi = (dv_x + Omega n_y/n_z (n_y du_n + n_z du_t2)) / V,  eta = dv_t2 / V,
+    phi = dw_n / V,       e_z = (n_z, 0, 0, 0),
+
+the wheelset (:mod:`corrcore.growth.wheel`: y_wheel,m = H_w(w_m) f_m) and the moving track
+(:mod:`corrcore.growth.moving_track`: y_rail,m = -sum_m' H_t[m, m'] f_m'), and the contact
+(:mod:`corrcore.growth.contact_linear`: f = J R kappa, R = diag(1 / (1 + r k_H), 1, 1, 1) the rail's
+residual flexibility r in series with the Hertz stiffness k_H) give the Hill system
+
+    (I - J R E (H_w + H_t)) f = J R e_z z,                                                      (1)
+
+of size 8 (2M + 1), solved per (speed, wavelength). The 1x wear follows from the m = 0 creepages and
+eq. (1) of contact_linear; the growth rate is -(W / A) cos(phi).
+
+Operating point (per speed): N0 of the static equilibrium; xi0 = 0 (the wheelset's rotation about its
+axle is free: a mean longitudinal creepage would spin it up); eta0 and phi0 - Omega n_y / V from the
+mean rail velocity and rotation rate under the moving steady forces (the deflection basin of a
+moving load on a damped track is not symmetric) and the convective velocity of the wheel's static
+deformation, iterated with FASTSIM (:meth:`GrowthModel.steady_state`).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from corrcore.errors import InputError
+from corrcore.growth import contact_linear as CL
+from corrcore.growth.moving_track import MIRROR, build_moving_track, hill, two_rail
+from corrcore.growth.wheel import WheelsetReceptance
+
+DEFAULT_SIDEBANDS = 2
+"""Sideband orders kept, |m| <= M: M = 2 changes the growth map by < 1 % of its largest value
+against M = 3 (M = 1: up to 12 %; docs/growth.md)."""
+DEFAULT_BAND = 1
+"""Track blocks H[m, m'] computed for |m - m'| <= band; the others (two sleeper-passing orders
+apart) change the map by < 2 % with M = 2 (docs/growth.md) and cost half the time."""
+MAX_SIDEBANDS = 4
+
+
+@dataclass
+class SpeedSolution:
+    """Per-unit-roughness complex amplitudes at one speed over the wavelengths (SI), contact 0 and 1."""
+
+    speed: float
+    steady: np.ndarray          # (2, 4) operating point (delta_eff, xi, eta, phi)
+    forces: np.ndarray          # (n_k, 2, 4)  (Fx, N, Fy, Mz) at m = 0, per m of roughness
+    creepages: np.ndarray       # (n_k, 2, 4)  (delta_eff, xi, eta, phi) at m = 0
+    node_wear: np.ndarray       # (n_k, 2, n_j) 1x depth per passage at the rail nodes, per m
+    band: np.ndarray            # (n_k, 2) 1x mean depth across the worn band
+    peak: np.ndarray            # (n_k, 2) 1x depth of the deepest node(s)
+
+
+class GrowthModel:
+    """Linear growth model on the coupled system of ``params`` (SimulationParameters; default the
+    time simulation's defaults) with a ring of ``n_bays`` bays. Build once; :meth:`solve` per speed,
+    :meth:`map` for a speed x wavelength grid."""
+
+    def __init__(self, params=None, n_bays: int = 11, wheelset_model=None, track=None,
+                 sidebands: int = DEFAULT_SIDEBANDS, band: int = DEFAULT_BAND):
+        from corrcore.simulation.coupled import assemble, static_equilibrium, wheelset_matrices
+        from corrcore.simulation.parameters import SimulationParameters
+        from corrcore.simulation.roughness import RailProfile
+        from corrcore.track import build_track, table1
+        from corrcore.wheelset import load_model
+
+        if isinstance(sidebands, bool) or not isinstance(sidebands, (int, np.integer)) \
+                or not 0 <= sidebands <= MAX_SIDEBANDS:
+            raise InputError(f"sidebands = {sidebands!r} is outside the valid range [0, {MAX_SIDEBANDS}]")
+        self.sidebands = int(sidebands)
+        self.band = max(0, min(int(band), 2 * self.sidebands))
+        self.params = params = params or SimulationParameters()
+        self.wheelset_model = wheelset_model or load_model("paper")
+        self.track = track or build_track(table1(int(n_bays), rail_max_frequency_hz=params.rail_max_frequency_hz,
+                                                 friction_coefficient=params.friction))
+        self.system = s = assemble(self.wheelset_model, self.track, params)
+        self.moving_track = build_moving_track(s)
+        self.wheel = WheelsetReceptance(s, wheelset_matrices(self.wheelset_model, params).system)
+        state = static_equilibrium(s, RailProfile(float(self.track.length), np.zeros((2, 8))))
+        self.q_static = np.asarray(state[0], float)     # (qw, qt, N, ...): indexed, not unpacked
+        self.N0 = np.asarray(state[2], float)
+        self.delta0 = np.array([s.contact.law.penetration(n) for n in self.N0])
+        self.y_nodes = np.linspace(-params.wear_half_width, params.wear_half_width, params.wear_ny)
+        self._fields = s.contact.allocate()
+        self.symmetric = self._mirror_symmetric()
+
+    @property
+    def n_bays(self) -> int:
+        return int(self.track.n_bays)
+
+    def _mirror_symmetric(self, tol: float = 1e-6) -> bool:
+        """True if the wheelset (receptance at the contacts) and its static loads are mirror images
+        about y = 0: then a roughness on both rails excites the even motions only."""
+        w = 2 * np.pi * np.array([50.0, 200.0, 500.0, 1500.0])
+        H = self.wheel.evaluate(self.wheel.modes(self.params.speed), w)
+        mo, mi = np.array([1.0, -1.0, 1.0, -1.0, -1.0])[:, None], MIRROR[None, :]
+        err = max(np.abs(H[:, 1, :, 1, :] - mo * H[:, 0, :, 0, :] * mi).max(),
+                  np.abs(H[:, 1, :, 0, :] - mo * H[:, 0, :, 1, :] * mi).max())
+        return bool(err <= tol * np.abs(H).max() and abs(self.N0[0] - self.N0[1]) <= tol * self.N0.max())
+
+    # ---- operating point ----------------------------------------------------------------------
+    def steady_state(self, speed: float, iterations: int = 4) -> np.ndarray:
+        """(2, 4) operating point (delta_eff, xi, eta, phi) of both contacts at ``speed`` (module doc)."""
+        s, wh = self.system, self.wheel
+        Hw0 = wh.evaluate(wh.modes(speed), [0.0])[0]
+        h0 = hill(self.moving_track, speed, [0.0], 0, 2)
+        Hr0 = two_rail(h0[0, 0, 0, 0], h0[1, 0, 0, 0])
+        spin = speed / wh.r0
+        y_static = ((wh.C_disp + spin * wh.C_conv) @ self.q_static).reshape(2, 5)
+        kinematic = np.array([spin * fr.ny for fr in s.frames]) / speed
+        u0 = np.zeros((2, 4))
+        u0[:, 0] = self.delta0
+        u0[:, 3] = kinematic
+        for _ in range(iterations):
+            f = np.array([self._forces(u0[c]) for c in range(2)])          # (2, 4) Fx, N, Fy, Mz
+            ft = f.copy()
+            ft[:, :2] = 0.0                                                 # the normal load is in q_static
+            y = y_static + np.einsum("aobi,bi->ao", Hw0, ft) + np.einsum("aobi,bi->ao", Hr0, f)
+            u0[:, 2] = y[:, 3].real / speed
+            u0[:, 3] = kinematic + y[:, 4].real / speed
+        return u0
+
+    def _forces(self, u):
+        from corrcore.contact import _kernels as CK
+        n, a, b, fx, fy, mz = CK.contact_step(*map(float, u), self.system.consts, *self._fields)
+        return np.array([fx, n, fy, mz])
+
+    def linearise(self, u0, wavenumbers):
+        """ContactLinearisation of both contacts at the operating point u0 (2, 4)."""
+        s, p = self.system, self.params
+        return [CL.linearise(s.contact, s.consts, u0[c], p.k_over_h, p.wear_dx, self.y_nodes, s.frames[c].e,
+                             wavenumbers) for c in range(2)]
+
+    # ---- the Hill system ----------------------------------------------------------------------
+    def kinematics(self, speed: float, c: int):
+        """(E (4 x 5), e_z (4,)) of eq. (1) for contact c at ``speed``."""
+        fr = self.system.frames[c]
+        spin = speed / self.wheel.r0
+        E = np.zeros((4, 5))
+        E[0, 0] = -1.0
+        E[1, 0] = spin * fr.ny ** 2 / (fr.nz * speed)
+        E[1, 1] = spin * fr.ny / speed
+        E[1, 2] = 1.0 / speed
+        E[2, 3] = 1.0 / speed
+        E[3, 4] = 1.0 / speed
+        return E, np.array([fr.nz, 0.0, 0.0, 0.0])
+
+    def solve(self, speed: float, wavelengths, lin=None, u0=None) -> SpeedSolution:
+        """Solve (1) at ``speed`` (m/s) for every wavelength (m); ``lin`` the contact linearisation
+        (default: at this speed's operating point)."""
+        s = self.system
+        lam = np.atleast_1d(np.asarray(wavelengths, float))
+        k = 2 * np.pi / lam
+        w = speed * k
+        M, K, n = self.sidebands, 2 * self.sidebands + 1, lam.size
+        if u0 is None:
+            u0 = self.steady_state(speed)
+        if lin is None:
+            lin = self.linearise(u0, k)
+        om_s = 2 * np.pi * speed / self.moving_track.spacing
+        modes = self.wheel.modes(speed, self.symmetric)
+        nc = 1 if self.symmetric else 2
+        hq = hill(self.moving_track, speed, w, M, nc, self.band)
+        if self.symmetric:   # even motions: contact 1 is the mirror image of contact 0
+            H = hq[0][:, :, :, None, :, None, :]
+        else:
+            H = two_rail(hq[0], hq[1])
+        for a in range(K):
+            hw = self.wheel.evaluate(modes, w + (a - M) * om_s)
+            H[:, a, a] += hw[:, None, :, None, :] if self.symmetric else hw
+        Q = np.zeros((nc, 4, 5))
+        ez = np.zeros((nc, 4))
+        Rs = []
+        for c in range(nc):
+            E, e_z = self.kinematics(speed, c)
+            R = np.diag([1.0 / (1.0 + s.res_nn[c] * lin[c].k_hertz), 1.0, 1.0, 1.0])
+            Rs.append((R, E, e_z))
+            Q[c] = lin[c].J @ R @ E
+            ez[c] = lin[c].J @ R @ e_z
+        size = 4 * nc * K
+        T = np.einsum("cvo,nabcodi->nacvbdi", Q, H).reshape(n, size, size)
+        rhs = np.zeros((n, K, nc, 4), complex)
+        rhs[:, M] = ez[None]
+        f = np.linalg.solve(np.eye(size)[None] - T, rhs.reshape(n, size, 1)).reshape(n, K, nc, 4)
+        dy = np.einsum("nbcodi,nbdi->nco", H[:, M], f)
+        kap = np.empty((n, nc, 4), complex)
+        for c, (R, E, e_z) in enumerate(Rs):
+            kap[:, c] = (dy[:, c] @ E.T + e_z) @ R.T
+        if self.symmetric:
+            mirror = np.array([1.0, 1.0, -1.0, -1.0])
+            kap = np.concatenate([kap, kap * mirror], axis=1)
+            f = np.concatenate([f, f * MIRROR], axis=2)
+        node = np.zeros((n, 2, self.y_nodes.size), complex)
+        band = np.zeros((n, 2), complex)
+        peak = np.zeros((n, 2), complex)
+        hy = self.y_nodes[1] - self.y_nodes[0]
+        for c in range(2):
+            node[:, c] = np.einsum("kjv,kv->kj", lin[c].wear_rows(), kap[:, c])
+            band[:, c] = node[:, c].sum(axis=1) * hy / (2 * lin[c].b0)
+            peak[:, c] = CL.along_rail(lin[c].steady_depth, node[:, c])[0]
+        return SpeedSolution(float(speed), u0, f[:, M], kap, node, band, peak)
+
+    def map(self, speeds, wavelengths, workers: int | None = None, reference_speed: float | None = None):
+        """GrowthResult over ``speeds`` (m/s) x ``wavelengths`` (m). The contact is linearised once, at
+        the operating point of ``reference_speed`` (default the middle speed): the steady creepages
+        change little with speed (effect on the map < 0.5 %, docs/growth.md). The speeds run in
+        ``workers`` threads (default: up to 2)."""
+        import os
+
+        from corrcore.growth.results import GrowthResult
+        v = np.atleast_1d(np.asarray(speeds, float))
+        lam = np.atleast_1d(np.asarray(wavelengths, float))
+        v_ref = float(np.median(v)) if reference_speed is None else float(reference_speed)
+        u_ref = self.steady_state(v_ref)
+        lin = self.linearise(u_ref, 2 * np.pi / lam)
+        workers = workers or max(1, min(2, os.cpu_count() or 1, v.size))
+
+        def one(speed):
+            return self.solve(speed, lam, lin=lin, u0=u_ref)
+        if workers > 1:
+            with ThreadPoolExecutor(workers) as pool:
+                sols = list(pool.map(one, v))
+        else:
+            sols = [one(x) for x in v]
+        steady = np.array([[self.N0[0], *u_ref[0, 1:]]] * v.size)
+        forces = np.array([sol.forces[:, 0, [1, 0, 2]] for sol in sols])
+        creep = np.array([sol.creepages[:, 0, 1:] for sol in sols])
+        info = self.describe()
+        info["reference_speed_m_s"] = v_ref
+        return GrowthResult.from_wear(v, lam, [sol.band[:, 0] for sol in sols], [sol.peak[:, 0] for sol in sols],
+                                      forces, creep, steady, info)
+
+    def describe(self) -> dict:
+        p = self.params
+        return {"track": "ring", "n_bays": self.n_bays, "cyclic_length_m": float(self.track.length),
+                "sidebands": self.sidebands, "sideband_band": self.band, "wheelset_model": p.wheelset_model,
+                "stress_stiffening": bool(p.stress_stiffening), "mirror_symmetric": self.symmetric,
+                "wheelset_damping_ratio": p.wheelset_damping_ratio, "conicity": p.conicity,
+                "rail_max_frequency_hz": p.rail_max_frequency_hz}

@@ -1,0 +1,99 @@
+"""The growth map: a frozen dataclass of SI arrays, JSON / npz (no pickle) in and out."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from corrcore.errors import InputError
+
+REAL_FIELDS = ("speed_m_s", "wavelength_m", "frequency_hz", "wear_amplitude_per_passage", "wear_phase_deg",
+               "growth_rate_per_passage", "peak_wear_amplitude_per_passage", "peak_wear_phase_deg",
+               "peak_growth_rate_per_passage", "steady_state")
+COMPLEX_FIELDS = ("forces", "creepages")
+FORCE_NAMES = ("N", "Fx", "Fy")
+CREEPAGE_NAMES = ("xi", "eta", "phi")
+STEADY_NAMES = ("normal_force_N", "xi", "eta", "phi_1_per_m")
+
+
+@dataclass(frozen=True)
+class GrowthResult:
+    """Linear corrugation growth over speed x wavelength (SI; arrays (n_speed, n_wavelength)).
+
+    For a roughness z = A sin(k x) on both rails the 1x wear per passage is w1 = W sin(k x + phi):
+    wear_amplitude_per_passage = W / A, wear_phase_deg = phi (0: the wear peaks at the crests and the
+    roughness decays; 180: at the troughs, it grows), growth_rate_per_passage = -(W / A) cos(phi), the
+    relative change of the roughness amplitude per passage. W is the mean depth across the worn band
+    (the worn cross-section per unit length over the contact width 2 b0), linear in A; the peak_*
+    fields are the same for the deepest rail node across the head (linearised; the time simulation's
+    'deepest across the head' is not linear in A: docs/growth.md). forces (..., 3) = (N, Fx, Fy) in
+    N per m of roughness and creepages (..., 3) = (xi, eta, phi) per m (phi in 1/m per m) are complex
+    amplitudes of the rail-0 contact at the roughness frequency (w(x) = Im(c exp(i k x)) for
+    z = Im(A exp(i k x))); steady_state (n_speed, 4) = (N, xi, eta, phi) of the operating point.
+    info: the model (track, bays, sidebands, wheelset model, parameters) and the convergence data."""
+
+    speed_m_s: np.ndarray
+    wavelength_m: np.ndarray
+    frequency_hz: np.ndarray
+    wear_amplitude_per_passage: np.ndarray
+    wear_phase_deg: np.ndarray
+    growth_rate_per_passage: np.ndarray
+    peak_wear_amplitude_per_passage: np.ndarray
+    peak_wear_phase_deg: np.ndarray
+    peak_growth_rate_per_passage: np.ndarray
+    forces: np.ndarray
+    creepages: np.ndarray
+    steady_state: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_wear(cls, speeds, wavelengths, band, peak, forces, creepages, steady, info) -> "GrowthResult":
+        """Build from the complex 1x wear per unit roughness (band mean and deepest node)."""
+        v = np.asarray(speeds, float)
+        lam = np.asarray(wavelengths, float)
+
+        def split(w):
+            amp, ph = np.abs(w), np.angle(w)
+            return amp, np.degrees(ph), -amp * np.cos(ph)
+        a, p, g = split(np.asarray(band))
+        pa, pp, pg = split(np.asarray(peak))
+        return cls(v, lam, v[:, None] / lam[None, :] + 0.0, a, p, g, pa, pp, pg,
+                   np.asarray(forces, complex), np.asarray(creepages, complex), np.asarray(steady, float), dict(info))
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the CLI answer. Arrays as nested lists, complex as {'abs', 'phase_deg'}."""
+        out = {"speed_kmh": (self.speed_m_s * 3.6).tolist(), "speed_m_s": self.speed_m_s.tolist(),
+               "wavelength_m": self.wavelength_m.tolist(), "frequency_hz": self.frequency_hz.tolist()}
+        for name in REAL_FIELDS[3:9]:
+            out[name] = getattr(self, name).tolist()
+        for name, labels in (("forces", FORCE_NAMES), ("creepages", CREEPAGE_NAMES)):
+            arr = getattr(self, name)
+            out[name] = {lab: {"abs": np.abs(arr[..., i]).tolist(), "phase_deg": np.degrees(np.angle(arr[..., i])).tolist()}
+                         for i, lab in enumerate(labels)}
+        out["steady_state"] = {lab: self.steady_state[:, i].tolist() for i, lab in enumerate(STEADY_NAMES)}
+        out.update(self.info)
+        return out
+
+    def save(self, path) -> None:
+        """Write an .npz (arrays, complex kept) with the info as JSON text; read with :meth:`load`."""
+        arrays = {name: getattr(self, name) for name in REAL_FIELDS + COMPLEX_FIELDS}
+        with open(path, "wb") as fh:
+            np.savez_compressed(fh, info=np.array(json.dumps(self.info, allow_nan=False)), **arrays)
+
+    @classmethod
+    def load(cls, path) -> "GrowthResult":
+        """Read a file written by :meth:`save` (allow_pickle=False)."""
+        try:
+            with np.load(path, allow_pickle=False) as d:
+                kw = {name: np.array(d[name]) for name in REAL_FIELDS + COMPLEX_FIELDS}
+                info = json.loads(str(d["info"]))
+        except (OSError, ValueError, KeyError) as exc:
+            raise InputError(f"{os.fspath(path)!r} is not a growth map written by GrowthResult.save ({exc})") from None
+        return cls(**kw, info=info)
+
+    def replace(self, **changes) -> "GrowthResult":
+        return dataclasses.replace(self, **changes)
