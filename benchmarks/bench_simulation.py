@@ -65,32 +65,31 @@ def run():
     yield "time step, all included", t_pass / n * 1e6, "us"
 
     # where the time goes: kernels called from Python in loops (includes ~0.3 us call overhead each)
+    from corrcore.track._kernels import railhead_rows
     s = st.system
+    state = st.state
     m = 2000
     nt, nw = s.n_track, s.n_wheelset
     at = np.zeros(nt)
-    work = np.empty(s.b_csr[0].size - 1)
+    work = np.empty(s.track_matrices.B.indptr.size - 1)
 
     def track_forces():
         for _ in range(m):
-            KN.csr_matvec_sub(*s.k_csr, st.qt, at)
-            KN.csr_matvec_sub(*s.c_csr, st.vt, at)
-            KN.pad_forces_sub(*s.b_csr, s.kp, s.cp, st.qt, st.vt, work, at)
+            KN.track_accel(s.track_matrices, state.qt, state.vt, work, at)
     track_forces()
     yield "per step: track forces (CSR local + railpad coupling)", best_of(track_forces, 3) / m * 1e6, "us"
     aw = np.zeros(nw)
 
     def wheelset_forces():
         for _ in range(m):
-            KN.wheelset_accel(s.Dw, s.Kw, st.fw, st.qw, st.vw, aw)
+            KN.wheelset_accel(st.wheelset, state.qw, state.vw, aw)
     wheelset_forces()
     yield "per step: wheelset forces (dense, 47 modes)", best_of(wheelset_forces, 3) / m * 1e6, "us"
     rows = np.empty((5, s.n_rail))
-    r = s.rail
 
     def rail_rows():
         for i in range(m):
-            KN.rail_rows(r.k, r.family, r.amplitude, r.rotation, r.motion, r.h_head, r.h_c, 0.3 + 1e-4 * i, 0.0, rows)
+            railhead_rows(s.rail, 0.3 + 1e-4 * i, 0.0, rows)
     rail_rows()
     yield "per step and wheel: railhead rows at the moving contact", best_of(rail_rows, 3) / m * 1e6, "us"
     from corrcore.contact._kernels import contact_step

@@ -8,9 +8,9 @@ import pytest
 
 
 @functools.lru_cache(maxsize=None)
-def small_track(n_bays: int = 2, rail_max_frequency_hz: float = 3000.0):
+def small_track(n_bays: int = 2, rail_max_frequency_hz: float = 3000.0, friction: float = 0.3):
     from corrcore.track import build_track, table1
-    return build_track(table1(n_bays, rail_max_frequency_hz=rail_max_frequency_hz))
+    return build_track(table1(n_bays, rail_max_frequency_hz=rail_max_frequency_hz, friction_coefficient=friction))
 
 
 @pytest.fixture(scope="session")
@@ -23,6 +23,6 @@ def small_stepper_factory(paper_model):
     def make(model="rotating", amplitude=100e-6, damped=True, **overrides):
         overrides.setdefault("speed", 142 / 3.6)
         params = SimulationParameters(wheelset_model=model, **overrides)
-        return build(params, sinusoid(1.2, 0.1, amplitude, dx=params.wear_dx), paper_model, small_track(),
-                     damped=damped)
+        return build(params, sinusoid(1.2, 0.1, amplitude, dx=params.wear_dx), paper_model,
+                     small_track(friction=params.friction), damped=damped)
     return make

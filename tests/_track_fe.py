@@ -112,7 +112,7 @@ class FETrack:
         ns_dof = self.sleeper.n_dof
         self.n_dof = 2 * self.n_rail_dof + ns_dof * n_bays
         l = d / elements_per_bay
-        E, G = r.young_modulus, r.shear_modulus
+        E, G = r.youngs_modulus, r.shear_modulus
         Kv, Mv = timoshenko_element(E * r.second_moment_vertical, r.shear_coefficient_vertical * G * r.area,
                                     r.density * r.area, r.density * r.second_moment_vertical, l)
         Kl, Ml = timoshenko_element(E * r.second_moment_lateral, r.shear_coefficient_lateral * G * r.area,

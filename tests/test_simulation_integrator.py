@@ -21,25 +21,21 @@ def test_suspension_bounce_matches_exact_solution(small_stepper_factory, paper_m
     a damped oscillator per mode. Compared with the exact solution x(t) = expm(A t) x0 of the same
     linear 6-DOF system (scipy.linalg.expm), 1e-5 of the amplitude; its bounce frequency is
     sqrt(2 k_z / m) with m = 1 / Phi_z^2 + 2 m_journal (1e-9; with journal_mass="table2" m is Table 2's
-    2700 kg)."""
-    from corrcore.simulation.coupled import table2_journal_mass
-    st = small_stepper_factory("rigid", amplitude=0.0, journal_mass=journal_mass)
-    s = st.system
-    s.fw_load = np.zeros_like(s.fw_load)
-    s.u_ref = np.zeros((2, 3))
-    s.u_ref[:, 2] = 0.005
-    st.fw = s.Minv @ s.fw
+    2700 kg). The run starts from a given state (Stepper start / set_state), nothing else is reset."""
+    import dataclasses
+
+    from corrcore.simulation.coupled import StaticState, table2_journal_mass
+    from corrcore.simulation.integrator import Stepper
+    loaded = small_stepper_factory("rigid", amplitude=0.0, journal_mass=journal_mass)
+    s = dataclasses.replace(loaded.system, fw_load=np.zeros_like(loaded.system.fw_load))     # no load
+    u_ref = np.zeros((2, 3))
+    u_ref[:, 2] = 0.005                                       # the suspension frame 5 mm up
+    fw = s.constant_force(u_ref)
     j = int(np.argmax(np.abs(s.Pj[0, 2] + s.Pj[1, 2])))   # vertical rigid translation (symmetric)
     phi_z = s.Pj[0, 2, j]
     qw0 = np.zeros(s.n_wheelset)
     qw0[j] = 0.006 / phi_z
-    st.qw[:] = qw0
-    st.vw[:] = 0.0
-    st.aw[:] = s.Minv @ (s.fw - s.Kw @ qw0)
-    st.qt[:] = 0.0
-    st.vt[:] = 0.0
-    st.at[:] = 0.0
-    st.n_prev[:] = 0.0
+    st = Stepper(s, loaded.profile, start=StaticState(qw0, np.zeros(s.n_track), np.zeros(2), u_ref))
     omega2 = s.Kw[j, j] / s.M[j, j]
     m_j = table2_journal_mass(paper_model) if journal_mass == "table2" else journal_mass
     mass = 1 / phi_z**2 + 2 * m_j
@@ -48,18 +44,17 @@ def test_suspension_bounce_matches_exact_solution(small_stepper_factory, paper_m
         assert mass == pytest.approx(2700.0, rel=1e-3)
     n = s.n_wheelset
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-s.Minv @ s.Kw, -s.Minv @ s.Dw]])
-    q_eq = np.linalg.solve(s.Kw, s.fw)
+    q_eq = np.linalg.solve(s.Kw, fw)
     x0 = np.concatenate([qw0 - q_eq, np.zeros(n)])
     # leapfrog stores v_{n-1/2}: start it at v(-dt/2) of the exact solution (second-order start)
-    st.vw[:] = (scipy.linalg.expm(-A * st.dt / 2) @ x0)[n:]
-    st.aw[:] = 0.0
+    st.set_state(qw0, np.zeros(s.n_track), vw=(scipy.linalg.expm(-A * st.dt / 2) @ x0)[n:], u_ref=u_ref)
     chunk = 2000
     errs = []
     for k in range(1, 6):
         rec, _, _ = st.run(chunk)
         assert np.all(rec[:, :, KN.REC_N] == 0.0)              # never touches the rail
         exact = scipy.linalg.expm(A * st.dt * chunk * k) @ x0
-        errs.append(np.abs(st.qw - q_eq - exact[:n]).max())
+        errs.append(np.abs(st.state.qw - q_eq - exact[:n]).max())
     assert max(errs) < 1e-5 * np.abs(x0).max()
 
 
@@ -73,7 +68,9 @@ def test_energy_conserved_without_damping_and_friction(small_stepper_factory):
     j = int(np.argmax(np.abs(s.Pj[0, 2] + s.Pj[1, 2])))
     e0 = st.energy()["total"]
     kick = 0.05 / s.Pj[0, 2, j]
-    st.vw[j] += kick
+    vw = st.state.vw.copy()
+    vw[j] += kick
+    st.set_state(st.state.qw, st.state.qt, vw=vw, contact_memory=st.state.contact_memory)
     e_kick = 0.5 * kick**2 * s.M[j, j]
     e1 = st.energy()["total"]
     assert e1 - e0 == pytest.approx(e_kick, rel=1e-3)

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from corrcore.simulation import _kernels as KN
-from corrcore.simulation.kinematics.creepage import rail_arrays, rail_rows
+from corrcore.track._kernels import railhead_rows as railhead_rows_kernel
+from corrcore.track.rail import railhead_rows
 from _simulation_fixtures import small_stepper_factory  # noqa: E402,F401  (fixture)
 
 
@@ -21,14 +22,15 @@ def track3():
     return build_track(table1(3, rail_max_frequency_hz=3000.0))
 
 
-def test_rail_rows_kernel_matches_numpy_and_track(track3):
-    """Kernel rows == numpy reference (1e-12); u_y, u_z rows == the track's head_rows_local (1e-12):
-    the track module is the source of the railhead kinematics."""
-    arr = rail_arrays(track3)
+def test_railhead_rows_kernel_matches_numpy_and_track(track3):
+    """The coupled run's railhead rows are the track's: kernel == numpy reference (1e-12); u_y, u_z
+    rows == the track's head_rows_local (1e-12); h_c is the rail section's head_above_neutral_axis."""
+    arr = track3.railhead_modes
+    assert arr.h_c == pytest.approx(0.172 - 0.0809, rel=1e-12)
     out = np.empty((5, track3.n_rail))
     for x, e in ((0.0, 0.0), (0.37, -0.0075), (1.71, 0.0075)):
-        KN.rail_rows(arr.k, arr.family, arr.amplitude, arr.rotation, arr.motion, arr.h_head, arr.h_c, x, e, out)
-        ref = rail_rows(arr, x, e)
+        railhead_rows_kernel(arr, x, e, out)
+        ref = railhead_rows(arr, x, e)
         np.testing.assert_allclose(out, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
         head = track3.head_rows_local([x], e)[0]
         np.testing.assert_allclose(ref[1:3], head, rtol=0, atol=1e-12 * np.abs(head).max())
@@ -42,18 +44,18 @@ def test_longitudinal_row_is_section_rotation_times_height(track3):
     sec = track3.rail.section
     kGA = sec.shear_coefficient_vertical * sec.shear_modulus * sec.area
     rhoA = sec.density * sec.area
-    arr = rail_arrays(track3)
+    arr = track3.railhead_modes
     vert = track3.rail.vertical
     x = 0.41
-    rows = rail_rows(arr, x, 0.0)
+    rows = railhead_rows(arr, x, 0.0)
     for j in np.flatnonzero(vert.n > 0):
         k, w = vert.wavenumber[j], vert.omega[j]
         Psi = -(kGA * k**2 - rhoA * w**2) / (kGA * k) * vert.amplitude[j]
         psi = Psi * (np.sin(k * x) if vert.family[j] == 0 else -np.cos(k * x))
         assert rows[0, j] == pytest.approx(-arr.h_c * psi, rel=1e-9, abs=1e-12)
     long_track = build_track(table1(11, rail_max_frequency_hz=500.0))
-    arr11 = rail_arrays(long_track)
-    rows11 = rail_rows(arr11, x, 0.0)
+    arr11 = long_track.railhead_modes
+    rows11 = railhead_rows(arr11, x, 0.0)
     dw = long_track.rail.rows([x], (1.0, 0.0, 0.0), derivative=1)[0]
     v11 = long_track.rail.vertical
     for j in np.flatnonzero((v11.n == 1) & (v11.branch == 0)):
@@ -86,20 +88,18 @@ def test_profile_height_matches_periodic_interpolation():
 
 def test_sparse_track_forces_equal_dense(track3):
     """K_local (CSR) + B^T (k B q + c B v) == dense K q + C v of the track (1e-10 relative)."""
+    from corrcore.simulation.arrays import TrackMatrices
     from corrcore.simulation.coupled import _csr
     K, C = track3.matrices
     kp, cp = track3.pad_coefficients()
     B = track3.seat_operator().reshape(-1, track3.n_dof)
     kr, cr = np.tile(kp, B.shape[0] // 3), np.tile(cp, B.shape[0] // 3)
-    kl = _csr(K - B.T @ (kr[:, None] * B))
-    cl = _csr(C - B.T @ (cr[:, None] * B))
-    b = _csr(B)
+    tm = TrackMatrices(K_local=_csr(K - B.T @ (kr[:, None] * B)), C_local=_csr(C - B.T @ (cr[:, None] * B)),
+                       B=_csr(B), pad_stiffness=kr, pad_damping=cr)
     rng = np.random.default_rng(0)
     q, v = rng.normal(size=K.shape[0]), rng.normal(size=K.shape[0])
     out = np.zeros(K.shape[0])
-    KN.csr_matvec_sub(*kl, q, out)
-    KN.csr_matvec_sub(*cl, v, out)
-    KN.pad_forces_sub(*b, kr, cr, q, v, np.empty(B.shape[0]), out)
+    KN.track_accel(tm, q, v, np.empty(B.shape[0]), out)
     ref = -(K @ q + C @ v)
     np.testing.assert_allclose(out, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
 
@@ -114,7 +114,7 @@ def test_time_loop_matches_slow_reference(small_stepper_factory, journal_mass):
     st.run(200)                        # leave the static state, so that creep forces are non-trivial
     qw_ref, qt_ref, rec_ref = reference_steps(st, 30)
     rec, _, _ = st.run(30)
-    np.testing.assert_allclose(st.qw, qw_ref, rtol=0, atol=1e-8 * np.abs(qw_ref).max())
-    np.testing.assert_allclose(st.qt, qt_ref, rtol=0, atol=1e-8 * np.abs(qt_ref).max())
+    np.testing.assert_allclose(st.state.qw, qw_ref, rtol=0, atol=1e-8 * np.abs(qw_ref).max())
+    np.testing.assert_allclose(st.state.qt, qt_ref, rtol=0, atol=1e-8 * np.abs(qt_ref).max())
     np.testing.assert_allclose(rec[:, :, [KN.REC_N, KN.REC_FX, KN.REC_FY, KN.REC_MZ]], rec_ref, rtol=1e-7, atol=1e-6)
     assert np.abs(rec_ref[:, :, 1]).max() > 10.0        # the creep forces were exercised

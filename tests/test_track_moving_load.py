@@ -24,13 +24,16 @@ def undamped():
     return build_track(p)
 
 
-def test_head_rows_kernel_matches_model(model):
-    # numba kernel vs numpy rows of TrackModel.head_rows_local; tolerance 1e-13 (round-off)
+def test_railhead_rows_kernel_matches_model(model):
+    # numba kernel vs the numpy rows of TrackModel.railhead_rows (the one statement of the railhead
+    # kinematics) and their (u_y, u_z) rows vs TrackModel.head_rows_local; tolerance 1e-13 (round-off)
     arr = track_arrays(model)
-    out = np.empty((2, model.n_rail))
+    out = np.empty((5, model.n_rail))
     for x, e in [(0.0, 0.0), (0.37, 0.012), (5.99, -0.03)]:
-        _kernels.head_rows(arr.k, arr.family, arr.amplitude, arr.motion, x, e, arr.h_head, out)
-        assert np.allclose(out, model.head_rows_local([x], e)[0], rtol=0, atol=1e-13)
+        _kernels.railhead_rows(arr.rail, x, e, out)
+        ref = model.railhead_rows(x, e)
+        assert np.allclose(out, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+        assert np.allclose(ref[1:3], model.head_rows_local([x], e)[0], rtol=0, atol=1e-13)
 
 
 def test_newmark_kernel_matches_slow_reference(model):

@@ -15,7 +15,7 @@ def test_table1_values():
     # source: paper Table 1 (PAPER_NOTES section 5); exact equality, the preset stores them verbatim
     p = table1()
     r = p.rail
-    assert (r.density, r.young_modulus, r.shear_modulus, r.area) == (7850, 2.1e11, 0.81e11, 7.69e-3)
+    assert (r.density, r.youngs_modulus, r.shear_modulus, r.area) == (7850, 2.1e11, 0.81e11, 7.69e-3)
     assert (r.second_moment_vertical, r.shear_coefficient_vertical) == (30.55e-6, 0.4)
     assert (p.pad.stiffness_vertical, p.pad.damping_vertical) == (3.5e8, 50e3)
     assert (p.sleeper.mass, p.sleeper.spacing) == (324, 0.6)

@@ -18,7 +18,7 @@ L = 6.6
 
 
 def _vertical():
-    return cyclic_timoshenko_modes(L, R.young_modulus, R.shear_modulus, R.shear_coefficient_vertical,
+    return cyclic_timoshenko_modes(L, R.youngs_modulus, R.shear_modulus, R.shear_coefficient_vertical,
                                    R.density, R.area, R.second_moment_vertical, 6000.0)
 
 
@@ -27,7 +27,7 @@ def test_modes_satisfy_timoshenko_dispersion():
     # of the diagonal terms, tolerance 1e-9 (round-off)
     m = _vertical()
     kGA = R.shear_coefficient_vertical * R.shear_modulus * R.area
-    EI, rA, rI = R.young_modulus * R.second_moment_vertical, R.density * R.area, R.density * R.second_moment_vertical
+    EI, rA, rI = R.youngs_modulus * R.second_moment_vertical, R.density * R.area, R.density * R.second_moment_vertical
     k, w2 = m.wavenumber, m.omega**2
     a, b = kGA * k**2 - rA * w2, EI * k**2 + kGA - rI * w2
     det = a * b - (kGA * k) ** 2
@@ -70,7 +70,7 @@ def test_pinned_pinned_closed_form():
     # higher because the shear flexibility (kappa = 0.4) lowers it. Recorded values: 1068.7 Hz
     # (Timoshenko) vs 1422.4 Hz (Euler); tolerance 0.1 Hz (closed forms).
     f_t = pinned_pinned_frequency(R, 0.6)
-    f_e = np.pi / (2 * 0.6**2) * np.sqrt(R.young_modulus * R.second_moment_vertical / (R.density * R.area))
+    f_e = np.pi / (2 * 0.6**2) * np.sqrt(R.youngs_modulus * R.second_moment_vertical / (R.density * R.area))
     assert f_t == pytest.approx(1068.7, abs=0.1)
     assert f_e == pytest.approx(1422.4, abs=0.1)
 

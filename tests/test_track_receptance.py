@@ -314,7 +314,7 @@ def test_pinned_pinned_peak_of_the_infinite_track():
     # (kGA k^2 - rho A w^2)(EI k^2 + kGA - rho I w^2) = (kGA k)^2 at k = pi / d  (rail module docstring)
     p = rigid_sleeper_variant(table1())
     s, d = p.rail, p.sleeper.spacing
-    k, kGA, EI = np.pi / d, s.shear_coefficient_vertical * s.shear_modulus * s.area, s.young_modulus * s.second_moment_vertical
+    k, kGA, EI = np.pi / d, s.shear_coefficient_vertical * s.shear_modulus * s.area, s.youngs_modulus * s.second_moment_vertical
     rA, rI = s.density * s.area, s.density * s.second_moment_vertical
     b, c = rA * (EI * k**2 + kGA) + rI * kGA * k**2, kGA * EI * k**4
     f_pp = np.sqrt(2 * c / (b + np.sqrt(b * b - 4 * rA * rI * c))) / (2 * np.pi)

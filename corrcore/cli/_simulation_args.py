@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from corrcore.errors import InputError, check_range
-
-MODELS = ("rotating", "nonrotating", "rigid")
+from corrcore.units import KMH
+from corrcore.wheelset.model import MODEL_KINDS
 
 
 def add_case_arguments(p) -> None:
@@ -56,8 +56,8 @@ def case_from_args(args):
     v = check_range("--speed-kmh", args.speed_kmh, 0.0, 540.0, low_open=True, unit="km/h")
     lam = check_range("--wavelength-m", args.wavelength_m, 0.0, None, low_open=True, unit="m")
     amp = check_range("--amplitude-m", args.amplitude_m, 0.0, MAX_AMPLITUDE, unit="m")
-    if args.model not in MODELS:
-        raise InputError(f"--model = {args.model!r} is not a wheelset model: use one of {', '.join(MODELS)}")
+    if args.model not in MODEL_KINDS:
+        raise InputError(f"--model = {args.model!r} is not a wheelset model: use one of {', '.join(MODEL_KINDS)}")
     spacing = table1().sleeper.spacing
     if args.bays is None:
         bays = periodic_bays(lam, spacing)
@@ -77,7 +77,7 @@ def case_from_args(args):
     jm = str(args.journal_mass).strip().lower()
     extra["journal_mass"] = "table2" if jm == "table2" else check_range("--journal-mass", _number(jm, "--journal-mass"),
                                                                          0.0, 1e5, unit="kg")
-    params = SimulationParameters(speed=v / 3.6, wheelset_model=args.model, dt=dt, lead_in=lead, **extra)
+    params = SimulationParameters(speed=v * KMH, wheelset_model=args.model, dt=dt, lead_in=lead, **extra)
     profile = sinusoid(length, lam, amp, dx=params.wear_dx)
     return params, profile
 

@@ -3,7 +3,7 @@
 Typical use::
 
     from corrcore.simulation import SimulationParameters, sinusoid, simulate, evolve
-    params = SimulationParameters(speed=142 / 3.6, wheelset_model="rotating")
+    params = SimulationParameters(speed=142 * KMH, wheelset_model="rotating")
     profile = sinusoid(11 * sleeper_spacing(), 0.11, 100e-6)   # periodic on the 11-bay cyclic track
     result = simulate(params, profile)                  # SimulationResult: forces, creepages, wear
     evo = evolve(params, profile, 100, 1000.0)          # EvolutionResult: profile after 1e5 passages

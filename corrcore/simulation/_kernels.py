@@ -1,8 +1,9 @@
-"""Numba kernels of the coupled simulation: plain float64/int64 arrays in, state updated in place.
+"""Numba kernels of the coupled simulation: the NamedTuples of :mod:`corrcore.simulation.arrays` in,
+the state updated in place.
 
-The time loop :func:`run_steps` advances the wheelset (dense modal matrices, unit mass) and the
-cyclic track (block-diagonal local matrices plus the rank-few railpad coupling B^T k B, all in CSR)
-with the explicit central-difference (leapfrog) scheme and a second-order velocity predictor for the
+The time loop :func:`run_steps` advances the wheelset (dense modal matrices) and the cyclic track
+(block-diagonal local matrices plus the railpad coupling B^T k B, all in CSR) with the explicit
+central-difference (leapfrog) scheme and a second-order velocity predictor for the
 velocity-dependent forces (damping, gyroscopic, creep):
 
     v_n*    = v_{n-1/2} + dt/2 a_{n-1}
@@ -11,10 +12,10 @@ velocity-dependent forces (damping, gyroscopic, creep):
 
 Contact forces at t_n come from Hertz (with the track's residual flexibility in series, solved by
 Newton per step) and FASTSIM (:func:`corrcore.contact._kernels.contact_step`); the tangential forces are
-implicit in the contact-point velocity (see :func:`contact_forces`: the explicit creep force would be
-unstable on the railhead's light torsion modes). Archard wear is
-deposited with :func:`corrcore.contact._kernels.archard_deposit`. Conventions: see
-:mod:`corrcore.simulation.kinematics.creepage`.
+implicit in the contact-point velocity (see :func:`creep_forces`: the explicit creep force would be
+unstable on the railhead's light torsion modes). Archard wear is deposited with
+:func:`corrcore.contact._kernels.archard_deposit`. The railhead rows are the track's
+(:func:`corrcore.track._kernels.railhead_rows`). Conventions: :mod:`corrcore.simulation.kinematics.creepage`.
 """
 
 from __future__ import annotations
@@ -25,47 +26,21 @@ import numpy as np
 from numba import njit
 
 from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, archard_deposit, contact_step
+from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21,
+                                        MEM_J22, MEM_N, StepArrays)
+from corrcore.track._kernels import railhead_rows
 
 # columns of the per-step record of each contact
 REC_N, REC_FX, REC_FY, REC_MZ, REC_XI, REC_ETA, REC_PHI, REC_DELTA, REC_A, REC_B, REC_X, REC_CALLS = range(12)
 N_REC = 12
-N_PREV = 9          # per contact: N, Fx, Fy, Fx and Fy of the step before, dF/dw (2 x 2)
 MAX_CREEP_CALLS = 20
 CREEP_TOL = 1e-6    # |F - f(w(F))|_1 <= CREEP_TOL * N: 0.1 N at 100 kN
 
 
-@njit(cache=True)
-def rail_rows(k, family, amplitude, rotation, motion, h_head, h_c, x, e, out):
-    """out (5, n_rail): rows of (u_x, u_y, u_z, theta_y, theta_z) at the railhead point (x, offset e)."""
-    for j in range(k.size):
-        arg = k[j] * x
-        c = math.cos(arg)
-        s = math.sin(arg)
-        if family[j] == 0:
-            shape = amplitude[j] * c
-            psi = rotation[j] * s
-        else:
-            shape = amplitude[j] * s
-            psi = -rotation[j] * c
-        for r in range(5):
-            out[r, j] = 0.0
-        m = motion[j]
-        if m == 0:
-            out[0, j] = -h_c * psi
-            out[2, j] = shape
-            out[3, j] = -psi
-        elif m == 1:
-            out[0, j] = -e * psi
-            out[1, j] = shape
-            out[4, j] = psi
-        else:
-            out[1, j] = -h_head * shape
-            out[2, j] = e * shape
-
-
-@njit(cache=True)
-def csr_matvec_sub(indptr, indices, data, x, out):
-    """out -= A x for A in CSR."""
+@njit(cache=True, nogil=True)
+def csr_matvec_sub(A, x, out):
+    """out -= A x for A a CSR."""
+    indptr, indices, data = A.indptr, A.indices, A.data
     for i in range(indptr.size - 1):
         acc = 0.0
         for p in range(indptr[i], indptr[i + 1]):
@@ -73,9 +48,11 @@ def csr_matvec_sub(indptr, indices, data, x, out):
         out[i] -= acc
 
 
-@njit(cache=True)
-def pad_forces_sub(indptr, indices, data, kp, cp, q, v, work, out):
-    """out -= B^T (kp * (B q) + cp * (B v)), B in CSR (rows: pad relative motions)."""
+@njit(cache=True, nogil=True)
+def pad_forces_sub(track, q, v, work, out):
+    """out -= B^T (k_pad * (B q) + c_pad * (B v)) of TrackMatrices ``track``."""
+    indptr, indices, data = track.B.indptr, track.B.indices, track.B.data
+    kp, cp = track.pad_stiffness, track.pad_damping
     for i in range(indptr.size - 1):
         dq = 0.0
         dv = 0.0
@@ -89,7 +66,17 @@ def pad_forces_sub(indptr, indices, data, kp, cp, q, v, work, out):
             out[indices[p]] -= data[p] * f
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
+def track_accel(track, q, v, work, out):
+    """out = -K q - C v of the track (TrackMatrices)."""
+    for j in range(out.size):
+        out[j] = 0.0
+    csr_matvec_sub(track.K_local, q, out)
+    csr_matvec_sub(track.C_local, v, out)
+    pad_forces_sub(track, q, v, work, out)
+
+
+@njit(cache=True, nogil=True)
 def profile_height(height, rail, length, x):
     """Periodic linear interpolation of height[rail, :] (samples at i L / n) at x, m."""
     n = height.shape[1]
@@ -104,7 +91,7 @@ def profile_height(height, rail, length, x):
     return (1.0 - f) * height[rail, i] + f * height[rail, j]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def normal_force_series(delta_geo, c_force, res, n_guess):
     """Solve N = c (delta_geo - res N)^(3/2) (Hertz in series with a static flexibility res, m/N).
 
@@ -133,87 +120,38 @@ def normal_force_series(delta_geo, c_force, res, n_guess):
     return n, delta_geo - res * n
 
 
-@njit(cache=True)
-def wheelset_accel(Dw, Kw, fw, q, v, out):
-    """out = fw - Dw v - Kw q (dense)."""
+@njit(cache=True, nogil=True)
+def wheelset_accel(wheelset, q, v, out):
+    """out = f - D v - K q of WheelsetArrays ``wheelset`` (dense)."""
+    D, K, f = wheelset.D, wheelset.K, wheelset.f
     n = q.size
     for i in range(n):
-        acc = fw[i]
+        acc = f[i]
         for j in range(n):
-            acc -= Dw[i, j] * v[j] + Kw[i, j] * q[j]
+            acc -= D[i, j] * v[j] + K[i, j] * q[j]
         out[i] = acc
 
 
-@njit(cache=True)
-def contact_forces(c, x_c, speed, spin, dt, qw, vw, qt, vt, Pw, Pphi, Th, Gw, Gth, rows, off, n_rail,
-                   ny, nz, e, res_nn, consts, height, length, prev,
-                   fx_, fy_, fa_, fpx, fpy, fpz, fsx, fsy, aw, at, rec):
-    """Contact c at x_c: creepages, Hertz + FASTSIM, forces added to aw (wheel) and at (rail).
+@njit(cache=True, nogil=True)
+def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
+    """Implicit creep forces of one contact: (a, b, Fx, Fy, Mz, xi, eta, FASTSIM calls).
 
-    prev[c] = (N, Fx, Fy, Fx and Fy of the step before, dF/dw) of the previous step (see N_PREV). The tangential forces are implicit in the contact-point
-    velocity (trapezoidal): the creep velocity is that of the predictor corrected by
-    dt/2 M (F - F_prev), M = Phi_c Phi_c^T + R R^T the contact-point mobility (unit modal masses),
-    solved by Newton with the secant creep stiffness (the explicit creep force is unstable: its
-    damping G a b C22 / V ~ 2e5 N s/m on the railhead's light torsion modes exceeds 2 / dt).
+    creep = (s1, s2, phi): creep velocities of the predictor along (e_x, t2), m/s, and the spin, 1/m;
+    mobility = (m11, m12, m22) of the contact point in those directions (M = Phi_c M^-1 Phi_c^T +
+    R R^T); h = dt / 2. The creep velocity is that of the predictor corrected by h M (F - F_before):
+    trapezoidal in the contact-point velocity, solved by Newton with a Broyden-updated Jacobian
+    (the explicit creep force is unstable: its damping G a b C22 / V ~ 2e5 N s/m on the railhead's
+    light torsion modes exceeds 2 / dt). ``memory`` (N_MEMORY,) is this contact's row of
+    RunState.contact_memory (updated here except N and the forces); ``fields`` its FASTSIM fields.
     """
-    nw = qw.size
-    uw = np.zeros(3)
-    vwc = np.zeros(3)
-    for d in range(3):
-        su = 0.0
-        sv = 0.0
-        for j in range(nw):
-            su += Pw[c, d, j] * qw[j]
-            sv += Pw[c, d, j] * vw[j] + Pphi[c, d, j] * qw[j]
-        uw[d] = su
-        vwc[d] = sv
-    ow_y = 0.0
-    ow_z = 0.0
-    for j in range(nw):
-        ow_y += Th[c, 0, j] * vw[j]
-        ow_z += Th[c, 1, j] * vw[j]
-    ur = np.zeros(5)
-    vr = np.zeros(5)
-    for d in range(5):
-        su = 0.0
-        sv = 0.0
-        for j in range(n_rail):
-            su += rows[d, j] * qt[off + j]
-            sv += rows[d, j] * vt[off + j]
-        ur[d] = su
-        vr[d] = sv
-    z_rail = profile_height(height, c, length, x_c)
-    delta_geo = ny * (ur[1] - uw[1]) + nz * (ur[2] - uw[2]) + nz * z_rail
-    n_force, delta = normal_force_series(delta_geo, consts[I_CFORCE], res_nn, prev[c, 0])
-    # tangential mobility in the (e_x, t2) directions, t2 = (0, nz, -ny)
-    t2 = (0.0, nz, -ny)
-    m11 = 0.0
-    m12 = 0.0
-    m22 = 0.0
-    for j in range(nw):        # wheel: P M^-1 P^T (Gw = rows of M^-1 P^T)
-        p1 = Pw[c, 0, j]
-        p2 = t2[1] * Pw[c, 1, j] + t2[2] * Pw[c, 2, j]
-        g1 = Gw[c, 0, j]
-        g2 = t2[1] * Gw[c, 1, j] + t2[2] * Gw[c, 2, j]
-        m11 += p1 * g1
-        m12 += 0.5 * (p1 * g2 + p2 * g1)
-        m22 += p2 * g2
-    for j in range(n_rail):
-        p1 = rows[0, j]
-        p2 = t2[1] * rows[1, j] + t2[2] * rows[2, j]
-        m11 += p1 * p1
-        m12 += p1 * p2
-        m22 += p2 * p2
-    dy = uw[1] - ur[1]
-    s1 = vwc[0] - vr[0] + spin * (ny / nz) * dy          # creep velocities of the predictor, m/s
-    s2 = nz * (vwc[1] - vr[1]) - ny * (vwc[2] - vr[2])
-    phi = (spin * ny + ny * (ow_y - vr[3]) + nz * (ow_z - vr[4])) / speed
-    f1p = prev[c, 1]
-    f2p = prev[c, 2]
+    s1, s2, phi = creep
+    m11, m12, m22 = mobility
+    (fx_el, fy_el, area, tx, ty, pz, sx, sy) = fields
+    f1p = memory[MEM_FX]
+    f2p = memory[MEM_FY]
     # initial guess: linear extrapolation of the last two steps
-    F1 = 2.0 * f1p - prev[c, 3]
-    F2 = 2.0 * f2p - prev[c, 4]
-    h = 0.5 * dt
+    F1 = 2.0 * f1p - memory[MEM_FX_BEFORE]
+    F2 = 2.0 * f2p - memory[MEM_FY_BEFORE]
     a = 0.0
     b = 0.0
     fx = 0.0
@@ -222,10 +160,10 @@ def contact_forces(c, x_c, speed, spin, dt, qw, vw, qt, vt, Pw, Pphi, Th, Gw, Gt
     xi = 0.0
     eta = 0.0
     # J = dF/dw (N per m/s), carried over from the last step and Broyden-updated
-    j11 = prev[c, 5]
-    j12 = prev[c, 6]
-    j21 = prev[c, 7]
-    j22 = prev[c, 8]
+    j11 = memory[MEM_J11]
+    j12 = memory[MEM_J12]
+    j21 = memory[MEM_J21]
+    j22 = memory[MEM_J22]
     w1o = 0.0
     w2o = 0.0
     f1o = 0.0
@@ -239,7 +177,7 @@ def contact_forces(c, x_c, speed, spin, dt, qw, vw, qt, vt, Pw, Pphi, Th, Gw, Gt
         w2 = s2 + h * (m12 * d1 + m22 * d2)
         xi = w1 / speed
         eta = w2 / speed
-        n_out, a, b, fx, fy, mz = contact_step(delta, xi, eta, phi, consts, fx_, fy_, fa_, fpx, fpy, fpz, fsx, fsy)
+        n_out, a, b, fx, fy, mz = contact_step(delta, xi, eta, phi, law, fx_el, fy_el, area, tx, ty, pz, sx, sy)
         g1 = F1 - fx
         g2 = F2 - fy
         if n_out <= 0.0 or abs(g1) + abs(g2) <= CREEP_TOL * n_out:
@@ -257,9 +195,9 @@ def contact_forces(c, x_c, speed, spin, dt, qw, vw, qt, vt, Pw, Pphi, Th, Gw, Gt
                 j22 += r2 * dw2 / nn
         if j11 >= 0.0 or j22 >= 0.0 or it == 0 and j11 == 0.0:
             # (re)start from the secant creep stiffness: linear theory scaled by the saturation
-            gab = consts[I_G] * a * b / speed
-            k1 = gab * consts[I_C11]
-            k2 = gab * consts[I_C22]
+            gab = law[I_G] * a * b / speed
+            k1 = gab * law[I_C11]
+            k2 = gab * law[I_C22]
             lin = math.sqrt((k1 * w1) ** 2 + (k2 * w2) ** 2)
             kappa = 1.0
             if lin > 0.0:
@@ -284,23 +222,97 @@ def contact_forces(c, x_c, speed, spin, dt, qw, vw, qt, vt, Pw, Pphi, Th, Gw, Gt
             continue
         F1 -= (h22 * g1 - h12 * g2) / det
         F2 -= (-h21 * g1 + h11 * g2) / det
-    prev[c, 3] = f1p
-    prev[c, 4] = f2p
-    prev[c, 5] = j11
-    prev[c, 6] = j12
-    prev[c, 7] = j21
-    prev[c, 8] = j22
+    memory[MEM_FX_BEFORE] = f1p
+    memory[MEM_FY_BEFORE] = f2p
+    memory[MEM_J11] = j11
+    memory[MEM_J12] = j12
+    memory[MEM_J21] = j21
+    memory[MEM_J22] = j22
+    return a, b, fx, fy, mz, xi, eta, calls
+
+
+@njit(cache=True, nogil=True)
+def contact_forces(c, x_c, stepping, wheelset, contact, rows, railhead, step, memory, fields, rec):
+    """Contact c at x_c: creepages, Hertz + FASTSIM, forces added to step.aw (wheel) and step.at (rail).
+
+    rows (5, n_rail): the railhead rows at (x_c, e_c); memory: RunState.contact_memory (2, N_MEMORY);
+    fields: this contact's FASTSIM fields (a tuple of (ny, nx) arrays); rec (N_REC,) gets the
+    contact's record of this step. Returns (N, b) (normal force, lateral semi-axis)."""
+    ws = wheelset
+    speed = stepping.speed
+    spin = ws.spin
+    ny = contact.ny[c]
+    nz = contact.nz[c]
+    off = contact.rail_offset[c]
+    n_rail = rows.shape[1]
+    qw, vw, qt, vt = step.qw, step.vw, step.qt, step.vt
+    nw = qw.size
+    u_w = np.zeros(3)
+    v_w = np.zeros(3)
+    for d in range(3):
+        su = 0.0
+        sv = 0.0
+        for j in range(nw):
+            su += ws.P[c, d, j] * qw[j]
+            sv += ws.P[c, d, j] * vw[j] + ws.P_conv[c, d, j] * qw[j]
+        u_w[d] = su
+        v_w[d] = sv
+    ow_y = 0.0
+    ow_z = 0.0
+    for j in range(nw):
+        ow_y += ws.Theta[c, 0, j] * vw[j]
+        ow_z += ws.Theta[c, 1, j] * vw[j]
+    u_r = np.zeros(5)
+    v_r = np.zeros(5)
+    for d in range(5):
+        su = 0.0
+        sv = 0.0
+        for j in range(n_rail):
+            su += rows[d, j] * qt[off + j]
+            sv += rows[d, j] * vt[off + j]
+        u_r[d] = su
+        v_r[d] = sv
+    z_rail = profile_height(railhead.height, c, railhead.length, x_c)
+    delta_geo = ny * (u_r[1] - u_w[1]) + nz * (u_r[2] - u_w[2]) + nz * z_rail
+    n_force, delta = normal_force_series(delta_geo, contact.law[I_CFORCE], contact.residual[c],
+                                         memory[c, MEM_N])
+    # tangential mobility in the (e_x, t2) directions, t2 = (0, nz, -ny)
+    m11 = 0.0
+    m12 = 0.0
+    m22 = 0.0
+    for j in range(nw):        # wheel: P M^-1 P^T (G = rows of M^-1 P^T)
+        p1 = ws.P[c, 0, j]
+        p2 = nz * ws.P[c, 1, j] + -ny * ws.P[c, 2, j]
+        g1 = ws.G[c, 0, j]
+        g2 = nz * ws.G[c, 1, j] + -ny * ws.G[c, 2, j]
+        m11 += p1 * g1
+        m12 += 0.5 * (p1 * g2 + p2 * g1)
+        m22 += p2 * g2
+    for j in range(n_rail):
+        p1 = rows[0, j]
+        p2 = nz * rows[1, j] + -ny * rows[2, j]
+        m11 += p1 * p1
+        m12 += p1 * p2
+        m22 += p2 * p2
+    dy = u_w[1] - u_r[1]
+    s1 = v_w[0] - v_r[0] + spin * (ny / nz) * dy          # creep velocities of the predictor, m/s
+    s2 = nz * (v_w[1] - v_r[1]) - ny * (v_w[2] - v_r[2])
+    phi = (spin * ny + ny * (ow_y - v_r[3]) + nz * (ow_z - v_r[4])) / speed
+    a, b, fx, fy, mz, xi, eta, calls = creep_forces((s1, s2, phi), 0.5 * stepping.dt, (m11, m12, m22), speed,
+                                                    delta, contact.law, memory[c], fields)
     # force on the wheel: N n + Fx e_x + Fy t2; moment Mz about n
     Fwx = fx
     Fwy = n_force * ny + fy * nz
     Fwz = n_force * nz - fy * ny
+    aw, at = step.aw, step.at
     for j in range(nw):
-        aw[j] += Gw[c, 0, j] * Fwx + Gw[c, 1, j] * Fwy + Gw[c, 2, j] * Fwz + (ny * Gth[c, 0, j] + nz * Gth[c, 1, j]) * mz
+        aw[j] += (ws.G[c, 0, j] * Fwx + ws.G[c, 1, j] * Fwy + ws.G[c, 2, j] * Fwz
+                  + (ny * ws.G_theta[c, 0, j] + nz * ws.G_theta[c, 1, j]) * mz)
     for j in range(n_rail):
         at[off + j] -= rows[0, j] * Fwx + rows[1, j] * Fwy + rows[2, j] * Fwz + (ny * rows[3, j] + nz * rows[4, j]) * mz
-    prev[c, 0] = n_force
-    prev[c, 1] = fx
-    prev[c, 2] = fy
+    memory[c, MEM_N] = n_force
+    memory[c, MEM_FX] = fx
+    memory[c, MEM_FY] = fy
     rec[REC_N] = n_force
     rec[REC_FX] = fx
     rec[REC_FY] = fy
@@ -313,67 +325,62 @@ def contact_forces(c, x_c, speed, spin, dt, qw, vw, qt, vt, Pw, Pphi, Th, Gw, Gt
     rec[REC_B] = b
     rec[REC_X] = x_c
     rec[REC_CALLS] = calls
-    return n_force, a, b
+    return n_force, b
 
 
-@njit(cache=True)
-def run_steps(n_steps, i_start, dt, speed, spin, x_start,
-              Dw, Kw, fw, Pw, Pphi, Th, Gw, Gth,
-              k_ip, k_ix, k_d, c_ip, c_ix, c_d, b_ip, b_ix, b_d, kp, cp,
-              rk, rfam, ramp, rrot, rmot, h_head, h_c, rail_off, n_rail,
-              ny, nz, e, res_nn, consts, height, length,
-              fx_, fy_, fa_, fpx, fpy, fpz, fsx, fsy,
-              record_wear, depth, wear_hx, wear_y0, wear_hy, k_over_h,
-              qw, vw, aw_prev, qt, vt, at_prev, n_prev,
+@njit(cache=True, nogil=True)
+def deposit_wear(c, x_c, stepping, contact, railhead, wear, fields, b):
+    """Archard wear of contact c over one step onto wear.depth[c]: (deposited, lost) volume, m^3."""
+    (fx_el, fy_el, area, tx, ty, pz, sx, sy) = fields
+    return archard_deposit(wear.depth[c], 0.0, wear.hx, wear.y0, wear.hy, railhead.length, x_c, contact.e[c], b,
+                           fx_el, fy_el, area, pz, sx, sy, stepping.speed, wear.k_over_h, stepping.dt)
+
+
+@njit(cache=True, nogil=True)
+def run_steps(n_steps, i_start, stepping, wheelset, track, rail, contact, railhead, fields, wear, state,
               rec_every, rec):
-    """Advance the coupled system by n_steps from step index i_start (x_c = x_start + V dt i).
+    """Advance the coupled system by n_steps from step index i_start (x_c = V dt i).
 
-    Wheelset: q'' = fw - Dw q' - Kw q + Gw^T F (Dw, Kw, fw already premultiplied by M^-1; Gw, Gth the
-    force rows M^-1 Phi_c^T, M^-1 Theta_c^T; M = I unless journal masses are lumped on).
-
-    State (q, v_{n-1/2}, a_{n-1}) of wheelset and track is updated in place; n_prev (2, 3) holds the
-    last (N, Fx, Fy) of each contact (Newton start, implicit creep). rec (n_rec, 2, N_REC) gets the contact record of every
-    rec_every-th step (n_rec >= ceil(n_steps / rec_every)). With record_wear, Archard wear of both
-    contacts is added to depth (2, nx, ny) over each step (periodic mesh of the cyclic length).
-    Returns the worn volume deposited (m^3) and the volume outside the mesh.
+    The NamedTuples of corrcore.simulation.arrays: stepping (Stepping), wheelset (WheelsetArrays),
+    track (TrackMatrices), rail (corrcore.track.rail.RailheadModes), contact (ContactConstants),
+    railhead (Railhead), fields (FastsimFields), wear (WearMesh), state (RunState, updated in place:
+    q, v_{n-1/2}, a_{n-1} of wheelset and track and the contact memory of the implicit creep).
+    rec (n_rec, 2, N_REC) gets the contact record of every rec_every-th step
+    (n_rec >= ceil(n_steps / rec_every)). With wear.record, the Archard wear of both contacts over
+    each step is added to wear.depth. Returns the worn volume deposited (m^3) and the volume
+    outside the mesh.
     """
+    dt = stepping.dt
+    qw, vw, aw_prev, qt, vt, at_prev, memory = state
     nw = qw.size
     nt = qt.size
-    vws = np.empty(nw)
-    vts = np.empty(nt)
-    aw = np.empty(nw)
-    at = np.empty(nt)
-    work = np.empty(b_ip.size - 1)
-    rows = np.empty((5, n_rail))
+    step = StepArrays(qw, np.empty(nw), qt, np.empty(nt), np.empty(nw), np.empty(nt))
+    vws, vts, aw, at = step.vw, step.vt, step.aw, step.at
+    work = np.empty(track.B.indptr.size - 1)
+    rows = np.empty((5, rail.wavenumber.size))
     one = np.zeros(N_REC)
     vol = 0.0
     lost = 0.0
-    for step in range(n_steps):
-        i = i_start + step
+    for k in range(n_steps):
+        i = i_start + k
         for j in range(nw):
             vws[j] = vw[j] + 0.5 * dt * aw_prev[j]
         for j in range(nt):
             vts[j] = vt[j] + 0.5 * dt * at_prev[j]
-        wheelset_accel(Dw, Kw, fw, qw, vws, aw)
-        for j in range(nt):
-            at[j] = 0.0
-        csr_matvec_sub(k_ip, k_ix, k_d, qt, at)
-        csr_matvec_sub(c_ip, c_ix, c_d, vts, at)
-        pad_forces_sub(b_ip, b_ix, b_d, kp, cp, qt, vts, work, at)
-        x_c = x_start + speed * dt * i
-        store = (step % rec_every) == 0
+        wheelset_accel(wheelset, qw, vws, aw)
+        track_accel(track, qt, vts, work, at)
+        x_c = stepping.speed * dt * i
+        store = (k % rec_every) == 0
         for c in range(2):
-            rail_rows(rk, rfam, ramp, rrot, rmot, h_head, h_c, x_c, e[c], rows)
-            n_out, a, b = contact_forces(c, x_c, speed, spin, dt, qw, vws, qt, vts, Pw, Pphi, Th, Gw, Gth, rows,
-                                         rail_off[c], n_rail, ny[c], nz[c], e[c], res_nn[c], consts, height,
-                                         length, n_prev, fx_[c], fy_[c], fa_[c], fpx[c], fpy[c], fpz[c],
-                                         fsx[c], fsy[c], aw, at, one)
+            f_c = (fields.element_x[c], fields.element_y[c], fields.element_area[c], fields.traction_x[c],
+                   fields.traction_y[c], fields.pressure[c], fields.slip_x[c], fields.slip_y[c])
+            railhead_rows(rail, x_c, contact.e[c], rows)
+            n_out, b = contact_forces(c, x_c, stepping, wheelset, contact, rows, railhead, step, memory, f_c, one)
             if store:
                 for r in range(N_REC):
-                    rec[step // rec_every, c, r] = one[r]
-            if record_wear and n_out > 0.0:
-                d1, d2 = archard_deposit(depth[c], 0.0, wear_hx, wear_y0, wear_hy, length, x_c, e[c], b,
-                                         fx_[c], fy_[c], fa_[c], fpz[c], fsx[c], fsy[c], speed, k_over_h, dt)
+                    rec[k // rec_every, c, r] = one[r]
+            if wear.record and n_out > 0.0:
+                d1, d2 = deposit_wear(c, x_c, stepping, contact, railhead, wear, f_c, b)
                 vol += d1
                 lost += d2
         for j in range(nw):

@@ -17,65 +17,82 @@ Contacts c = 0 (rail 0, y = +a) and 1 (rail 1, y = -a): :mod:`corrcore.simulatio
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse
 
 from corrcore.contact import WheelRailContact
-from corrcore.simulation.kinematics.creepage import (ContactFrame, RailRows, contact_frame, rail_arrays, rail_rows,
-                                                     wheel_rows)
+from corrcore.contact._kernels import I_CFORCE
+from corrcore.errors import InputError
+from corrcore.simulation.arrays import CSR, ContactConstants, TrackMatrices, WheelsetArrays
+from corrcore.simulation.kinematics.creepage import ContactFrame, contact_frame, wheel_rows
 from corrcore.simulation.parameters import SimulationParameters
+from corrcore.track.rail import RailheadModes, railhead_rows
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class CoupledSystem:
-    """Everything the time loop needs (arrays), plus the models it came from."""
+    """Everything the time loop needs (arrays), plus the models it came from. Built by keyword by
+    :func:`assemble`; vary it with ``dataclasses.replace``. SI units.
+
+    Wheelset (Nw coordinates, module docstring): M, Minv (M^-1), Dw, Kw, fw_load (Omega^2 L + journal
+    loads, without the spring reference term), Pj (2, 3, Nw) journal rows, suspension_stiffness (3,)
+    N/m per journal; contact rows Pw (2, 3, Nw), Pphi (2, 3, Nw) (the convective rows, already times
+    Omega), Th (2, 2, Nw); spin Omega (rad/s); wheelset_names (Nw,).
+    Track: K_track, C_track (dense, for the static solve and tests), track_matrices (the loop's CSR
+    parts), rail (one rail's RailheadModes), rail_off (2,) first index of each rail's block.
+    Contact: frames (ContactFrame per contact), res_nn (2,) residual flexibility n.R.n (m/N),
+    contact (WheelRailContact), consts (its constants array). length: the ring, m."""
 
     params: SimulationParameters
     spin: float
     wheelset_names: np.ndarray
+    M: np.ndarray
+    Minv: np.ndarray
     Dw: np.ndarray
     Kw: np.ndarray
-    fw_load: np.ndarray          # Omega^2 L + journal loads (without the spring reference term)
-    Pj: np.ndarray               # (2, 3, Nw) journal rows
-    susp_k: np.ndarray           # (3,)
-    u_ref: np.ndarray            # (2, 3) frame attachment of the journal springs
-    Pw: np.ndarray               # (2, 3, Nw)
-    Pphi: np.ndarray             # (2, 3, Nw), already times Omega (convective term)
-    Th: np.ndarray               # (2, 2, Nw)
-    K_track: np.ndarray          # dense (for the static solve, tests)
+    fw_load: np.ndarray
+    Pj: np.ndarray
+    suspension_stiffness: np.ndarray
+    Pw: np.ndarray
+    Pphi: np.ndarray
+    Th: np.ndarray
+    K_track: np.ndarray
     C_track: np.ndarray
-    k_csr: tuple
-    c_csr: tuple
-    b_csr: tuple
-    kp: np.ndarray
-    cp: np.ndarray
-    rail: RailRows
+    track_matrices: TrackMatrices
+    rail: RailheadModes
     rail_off: np.ndarray
-    n_rail: int
     frames: tuple[ContactFrame, ContactFrame]
     res_nn: np.ndarray
     contact: WheelRailContact
     consts: np.ndarray
     length: float
     track: object
-    Minv: np.ndarray             # inverse wheelset mass matrix (identity without journal masses)
-    M: np.ndarray
 
-    @property
-    def loop_matrices(self):
-        """(Dw, Kw, Gw, Gth) premultiplied by M^-1 for the time loop (Gw: force rows M^-1 Phi_c^T)."""
-        Gw = np.ascontiguousarray(np.einsum("ij,cdj->cdi", self.Minv, self.Pw))
-        Gth = np.ascontiguousarray(np.einsum("ij,cdj->cdi", self.Minv, self.Th))
-        return (np.ascontiguousarray(self.Minv @ self.Dw), np.ascontiguousarray(self.Minv @ self.Kw), Gw, Gth)
-
-    @property
-    def fw(self) -> np.ndarray:
-        """Constant generalised force on the wheelset, including the spring reference k u_ref."""
+    def constant_force(self, u_ref) -> np.ndarray:
+        """Constant generalised force on the wheelset with the suspension frame at u_ref (2, 3), m:
+        fw_load + sum_j Pj^T (k u_ref,j)."""
         f = self.fw_load.copy()
         for j in range(2):
-            f += self.Pj[j].T @ (self.susp_k * self.u_ref[j])
+            f += self.Pj[j].T @ (self.suspension_stiffness * np.asarray(u_ref)[j])
         return f
+
+    def wheelset_arrays(self, u_ref) -> WheelsetArrays:
+        """The wheelset's loop arrays (M^-1 premultiplied) with the suspension frame at u_ref."""
+        Minv = self.Minv
+        return WheelsetArrays(D=np.ascontiguousarray(Minv @ self.Dw), K=np.ascontiguousarray(Minv @ self.Kw),
+                              f=np.ascontiguousarray(Minv @ self.constant_force(u_ref)),
+                              P=self.Pw, P_conv=self.Pphi, Theta=self.Th,
+                              G=np.ascontiguousarray(np.einsum("ij,cdj->cdi", Minv, self.Pw)),
+                              G_theta=np.ascontiguousarray(np.einsum("ij,cdj->cdi", Minv, self.Th)),
+                              spin=float(self.spin))
+
+    def contact_constants(self) -> ContactConstants:
+        fr = self.frames
+        return ContactConstants(ny=np.array([f.ny for f in fr]), nz=np.array([f.nz for f in fr]),
+                                e=np.array([f.e for f in fr]), rail_offset=np.asarray(self.rail_off, np.int64),
+                                residual=np.asarray(self.res_nn, float), law=np.asarray(self.consts, float))
 
     @property
     def n_wheelset(self) -> int:
@@ -85,31 +102,40 @@ class CoupledSystem:
     def n_track(self) -> int:
         return self.K_track.shape[0]
 
+    @property
+    def n_rail(self) -> int:
+        return int(self.rail.wavenumber.size)
+
     def rail_rows(self, x: float, c: int) -> np.ndarray:
-        return rail_rows(self.rail, x, self.frames[c].e)
+        """Railhead rows (5, n_rail) of contact c at x (corrcore.track.rail.railhead_rows)."""
+        return railhead_rows(self.rail, x, self.frames[c].e)
 
 
-def _csr(A, rel_tol=1e-13):
+def _csr(A, rel_tol=1e-13) -> CSR:
     A = np.array(A, dtype=float)
     A[np.abs(A) <= rel_tol * np.abs(A).max()] = 0.0
     m = scipy.sparse.csr_matrix(A)
-    return (m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.astype(float))
+    return CSR(m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.astype(float))
 
 
-def assemble(wheelset_model, track, params: SimulationParameters, contact: WheelRailContact | None = None,
-             damped: bool = True) -> CoupledSystem:
+def assemble(wheelset_model, track, params: SimulationParameters, damped: bool = True) -> CoupledSystem:
     """Build the coupled system of ``params`` on a wheelset RotatingModel and a TrackModel.
 
+    The contact's friction is the track's (``TrackParameters.friction_coefficient``, Table 1);
+    ``params.friction`` is what :func:`corrcore.simulation.integrator.build` gives a track it builds,
+    and a track of another friction is refused (InputError naming both).
     ``damped=False`` removes all viscous damping (wheelset, suspension, track) for energy checks."""
     p = params
     kind = p.wheelset_model
+    mu = float(track.params.friction_coefficient)
+    if mu != p.friction:
+        raise InputError(f"friction = {p.friction:g} (SimulationParameters) differs from the track's "
+                         f"friction_coefficient = {mu:g}: build the track with the run's friction")
     ws = wheelset_matrices(wheelset_model, p, damped=damped)
-    spin, Dw, Kw, fw, M, Pj, k = ws.spin, ws.D, ws.K, ws.f, ws.M, ws.Pj, ws.suspension_stiffness
     r0 = float(wheelset_model.geometry.contact_points()[0][0])
     sys = ws.system
     mask = np.asarray(wheelset_model.coords.rigid, bool) if kind == "rigid" else np.ones(wheelset_model.size, bool)
-    contact = contact or WheelRailContact(friction=p.friction,
-                                          **({"grid": p.fastsim_grid} if p.fastsim_grid else {}))
+    contact = WheelRailContact(friction=mu, **({"grid": p.fastsim_grid} if p.fastsim_grid else {}))
     a = track.params.sleeper.rail_seat_half_distance
     frames = tuple(contact_frame(c, p.conicity, contact.geometry.rail_crown_radius, a) for c in (0, 1))
     Pw, Pphi, Th = [], [], []
@@ -119,7 +145,7 @@ def assemble(wheelset_model, track, params: SimulationParameters, contact: Wheel
         Pw.append(rows.P)
         conv = rows.P_phi.copy() if kind != "nonrotating" else rows.P_phi * rigid[None, :]
         conv[2] = 0.0        # the lowest point's label shift cancels the vertical convective part
-        Pphi.append(spin * conv)
+        Pphi.append(ws.spin * conv)
         Th.append(rows.Theta)
     K, C = track.matrices
     kp, cp = track.pad_coefficients()
@@ -128,19 +154,22 @@ def assemble(wheelset_model, track, params: SimulationParameters, contact: Wheel
     cp_rows = np.tile(cp, B.shape[0] // 3) if damped else np.zeros(B.shape[0])
     K_local = K - B.T @ (kp_rows[:, None] * B)
     C_local = (C - B.T @ (np.tile(cp, B.shape[0] // 3)[:, None] * B)) if damped else np.zeros_like(C)
-    C_dense = C if damped else np.zeros_like(C)
     res_nn = []
     for fr in frames:
         R = track.residual_flexibility(fr.e, fr.e)
         nv = np.array([fr.ny, fr.nz])
         res_nn.append(float(nv @ R @ nv))
-    return CoupledSystem(p, spin, np.asarray(sys.coords.name), np.ascontiguousarray(Dw), np.ascontiguousarray(Kw),
-                         fw, np.ascontiguousarray(Pj), k, np.zeros((2, 3)), np.ascontiguousarray(np.array(Pw)),
-                         np.ascontiguousarray(np.array(Pphi)), np.ascontiguousarray(np.array(Th)),
-                         K, C_dense, _csr(K_local), _csr(C_local), _csr(B), kp_rows, cp_rows, rail_arrays(track),
-                         np.array([track.rail_block(0).start, track.rail_block(1).start], np.int64), track.n_rail,
-                         frames, np.array(res_nn), contact, contact.constants(), float(track.length), track,
-                         np.linalg.inv(M), M)
+    contiguous = np.ascontiguousarray
+    return CoupledSystem(
+        params=p, spin=ws.spin, wheelset_names=np.asarray(sys.coords.name), M=ws.M, Minv=np.linalg.inv(ws.M),
+        Dw=contiguous(ws.D), Kw=contiguous(ws.K), fw_load=ws.f, Pj=contiguous(ws.Pj),
+        suspension_stiffness=ws.suspension_stiffness, Pw=contiguous(np.array(Pw)), Pphi=contiguous(np.array(Pphi)),
+        Th=contiguous(np.array(Th)), K_track=K, C_track=C if damped else np.zeros_like(C),
+        track_matrices=TrackMatrices(K_local=_csr(K_local), C_local=_csr(C_local), B=_csr(B),
+                                     pad_stiffness=kp_rows, pad_damping=cp_rows),
+        rail=track.railhead_modes, rail_off=np.array([track.rail_block(0).start, track.rail_block(1).start], np.int64),
+        frames=frames, res_nn=np.array(res_nn), contact=contact, consts=contact.constants(),
+        length=float(track.length), track=track)
 
 
 @dataclass
@@ -203,15 +232,27 @@ def table2_journal_mass(wheelset_model, total_mass: float = 2700.0) -> float:
     return max(0.5 * (total_mass - fe_mass), 0.0)
 
 
-def static_equilibrium(system: CoupledSystem, profile, x0: float = 0.0, tol: float = 1e-12, max_iter: int = 50):
-    """Static state (q_w, q_t, N) under the static load at contact position x0 (normal forces only).
+class StaticState(NamedTuple):
+    """The static equilibrium (:func:`static_equilibrium`): wheelset and track displacements qw, qt,
+    the normal forces (2,) N, and the suspension frame position u_ref (2, 3) m (the static journal
+    position: the springs carry no static load). A Stepper starts from it."""
+
+    qw: np.ndarray
+    qt: np.ndarray
+    normal_force: np.ndarray
+    u_ref: np.ndarray
+
+
+def static_equilibrium(system: CoupledSystem, profile, x0: float = 0.0, tol: float = 1e-12,
+                       max_iter: int = 50) -> StaticState:
+    """Static state under the static load at contact position x0 (normal forces only).
 
     The linear part is condensed on the two contacts (one LU of the wheelset + track stiffness):
     z = z_F - sum_c N_c X_c with K X_c = a_c, a_c the gradient of the penetration delta_c = a_c . z + n_z z_rail;
     then the 2 x 2 Hertz problem N_c = Hertz-in-series(delta_c(N)) is solved by Newton. An outer loop
-    places the suspension frame at the static journal position (springs unloaded), so that the normal
-    forces carry the whole static load. The rigid rotation about the axle (no stiffness) is held at 0
-    by a tiny regularisation.
+    places the suspension frame u_ref at the static journal position (springs unloaded), so that the
+    normal forces carry the whole static load. The rigid rotation about the axle (no stiffness) is
+    held at 0 by a tiny regularisation. The system is not changed.
     """
     import scipy.linalg
 
@@ -219,7 +260,7 @@ def static_equilibrium(system: CoupledSystem, profile, x0: float = 0.0, tol: flo
     s = system
     nw, nt = s.n_wheelset, s.n_track
     n = nw + nt
-    c_force = s.consts[0]
+    c_force = s.consts[I_CFORCE]
     P_half = 0.5 * s.params.static_load
     a_vec = np.zeros((2, n))
     for c, fr in enumerate(s.frames):
@@ -238,9 +279,10 @@ def static_equilibrium(system: CoupledSystem, profile, x0: float = 0.0, tol: flo
     X = scipy.linalg.lu_solve(lu, a_vec.T)            # (n, 2)
     A = a_vec @ X                                     # 2x2 compliance of the condensed system
     N = np.full(2, P_half)
+    u_ref = np.zeros((2, 3))
     for _outer in range(30):
         F_const = np.zeros(n)
-        F_const[:nw] = s.fw
+        F_const[:nw] = s.constant_force(u_ref)
         zF = scipy.linalg.lu_solve(lu, F_const)
         d0 = a_vec @ zF + z_rail
         for _ in range(max_iter):
@@ -259,8 +301,8 @@ def static_equilibrium(system: CoupledSystem, profile, x0: float = 0.0, tol: flo
                 break
         z = zF - X @ N
         u_j = np.einsum("jdk,k->jd", s.Pj, z[:nw])
-        change = np.abs(u_j - s.u_ref).max()
-        s.u_ref = u_j
+        change = np.abs(u_j - u_ref).max()
+        u_ref = u_j
         if change <= 1e-10 * max(np.abs(u_j).max(), 1e-12):
             break
-    return z[:nw].copy(), z[nw:].copy(), N
+    return StaticState(z[:nw].copy(), z[nw:].copy(), N, u_ref)

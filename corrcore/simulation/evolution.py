@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corrcore.errors import InputError, check_range
+from corrcore.simulation.arrays import RunState
 from corrcore.simulation.integrator import build, check_work, lead_in_cycles
 from corrcore.simulation.parameters import SimulationParameters
 from corrcore.simulation.roughness import RailProfile
@@ -79,7 +80,7 @@ def terminal_progress(stream=None, width: int = 30):
     return callback
 
 
-STATE_FIELDS = ("qw", "vw", "aw", "qt", "vt", "at", "n_prev")
+STATE_FIELDS = RunState._fields + ("u_ref",)
 """Stepper arrays that, with the step index and the profile, are the whole state of a run."""
 
 
@@ -95,7 +96,7 @@ def load_checkpoint(path, params: SimulationParameters, profile: RailProfile, fa
             data = {k: d[k] for k in d.files}
     except (OSError, ValueError) as exc:
         raise InputError(f"--out = {os.fspath(path)!r} is not a checkpoint of corrcore evolve ({exc})") from None
-    if "state_qw" not in data:
+    if any(f"state_{name}" not in data for name in STATE_FIELDS):
         raise InputError(f"--out = {os.fspath(path)!r} holds no resumable state (written by an older run or "
                          "not by corrcore evolve)")
     if str(data["params"]) != _params_json(params):
@@ -131,9 +132,8 @@ def evolve(params: SimulationParameters, profile: RailProfile, simulations: int,
         done = int(saved["simulations_done"])
         prof = RailProfile(prof.length, saved["profile_final"])
         st.set_profile(prof)
-        for name in STATE_FIELDS:
-            getattr(st, name)[...] = saved[f"state_{name}"]
-        st.step_index = int(saved["state_step_index"])
+        st.set_state(**{name: saved[f"state_{name}"] for name in STATE_FIELDS},
+                     step_index=int(saved["state_step_index"]))
         summaries = json.loads(str(saved["summaries"]))
         history = list(saved["history"]) if keep_history and saved["history"].shape[0] == done else []
     else:
@@ -199,7 +199,8 @@ def _checkpoint(result: EvolutionResult, stepper, path, history) -> None:
     folder, then a rename; the temporary file never outlives a failure)."""
     path = os.fspath(path)
     tmp = path + ".tmp.npz"
-    state = {f"state_{name}": getattr(stepper, name) for name in STATE_FIELDS}
+    state = {f"state_{name}": value for name, value in stepper.state._asdict().items()}
+    state["state_u_ref"] = stepper.u_ref
     try:
         np.savez(tmp, x=result.x, profile_initial=result.profile_initial, profile_final=result.profile_final,
                  history=history if history is not None else np.zeros((0,) + result.profile_final.shape),

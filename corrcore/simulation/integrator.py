@@ -28,81 +28,98 @@ import math
 
 import numpy as np
 
+from corrcore.contact._kernels import I_CFORCE
 from corrcore.simulation import _kernels as KN
-from corrcore.simulation.coupled import CoupledSystem, assemble, static_equilibrium
+from corrcore.simulation.arrays import (MEM_N, N_MEMORY, Railhead, RunState, Stepping, WearMesh,
+                                        fastsim_fields)
+from corrcore.simulation.coupled import CoupledSystem, StaticState, assemble, static_equilibrium
+from corrcore.units import KMH
+
+NO_WEAR = WearMesh(np.zeros((2, 2, 2)), 1.0, 0.0, 1.0, 0.0, False)
 
 
 class Stepper:
-    """The state of a coupled run and the calls of the numba time loop."""
+    """The state of a coupled run and the calls of the numba time loop.
 
-    def __init__(self, system: CoupledSystem, profile):
+    Starts from ``start`` (a StaticState; default: :func:`static_equilibrium` at x = 0, kept as
+    ``static``) at rest; :meth:`set_state` starts it from any other state. ``state`` (a RunState)
+    and ``step_index`` are the whole state of the run, with the profile and the suspension frame
+    position ``u_ref``."""
+
+    def __init__(self, system: CoupledSystem, profile, start: StaticState | None = None):
         self.system = system
-        self.profile = profile
         p = system.params
         self.steps_per_passage = max(int(math.ceil(system.length / (p.speed * p.dt))), 1)
         self.dt = system.length / (p.speed * self.steps_per_passage)
-        nx, ny = system.contact.grid
-        self.fields = [np.zeros((2, ny, nx)) for _ in range(8)]
-        qw, qt, N = static_equilibrium(system, profile)
-        self.static = (qw.copy(), qt.copy(), N.copy())
-        self.qw, self.qt = qw, qt
-        self.vw, self.vt = np.zeros_like(qw), np.zeros_like(qt)
-        self.aw, self.at = np.zeros_like(qw), np.zeros_like(qt)
-        self.n_prev = np.zeros((2, KN.N_PREV))
-        self.n_prev[:, 0] = N
-        self.step_index = 0
-        self.fw = system.Minv @ system.fw
-        self.loop = system.loop_matrices
-        self.height = np.ascontiguousarray(profile.height)
+        self.stepping = Stepping(float(self.dt), float(p.speed))
+        self.fields = fastsim_fields(system.contact.grid)
+        self.contact = system.contact_constants()
+        self.set_profile(profile)
+        self.static = static_equilibrium(system, profile) if start is None else start
+        self.set_state(self.static.qw, self.static.qt, u_ref=self.static.u_ref,
+                       normal_force=self.static.normal_force)
+
+    def set_state(self, qw, qt, vw=None, vt=None, aw=None, at=None, u_ref=None, normal_force=None,
+                  contact_memory=None, step_index: int = 0) -> None:
+        """Start the run from this state (copied): displacements qw, qt; velocities v_{n-1/2} and
+        accelerations a_{n-1} (zero if not given); the suspension frame u_ref (2, 3), m (default: the
+        one in use); the contact memory of the implicit creep (2, N_MEMORY), or only its normal forces
+        ``normal_force`` (2,) (Newton start); the step index (x_c = V dt step_index)."""
+        s = self.system
+        nw, nt = s.n_wheelset, s.n_track
+
+        def vector(x, n):
+            return np.zeros(n) if x is None else np.array(x, float).reshape(n)
+        memory = np.zeros((2, N_MEMORY))
+        if contact_memory is not None:
+            memory[...] = contact_memory
+        elif normal_force is not None:
+            memory[:, MEM_N] = normal_force
+        self.state = RunState(vector(qw, nw), vector(vw, nw), vector(aw, nw), vector(qt, nt), vector(vt, nt),
+                              vector(at, nt), memory)
+        if u_ref is not None:
+            self.u_ref = np.array(u_ref, float).reshape(2, 3)
+        self.wheelset = s.wheelset_arrays(self.u_ref)
+        self.step_index = int(step_index)
 
     def set_profile(self, profile) -> None:
         self.profile = profile
-        self.height = np.ascontiguousarray(profile.height)
+        self.railhead = Railhead(np.ascontiguousarray(profile.height, float), float(self.system.length))
 
-    def run(self, n_steps: int, record_every: int = 1, depth=None, wear_mesh=None):
-        """Advance n_steps; returns (record (n_rec, 2, N_REC), deposited volume, lost volume)."""
+    def run(self, n_steps: int, record_every: int = 1, wear: WearMesh | None = None):
+        """Advance n_steps; returns (record (n_rec, 2, N_REC), deposited volume, lost volume).
+        With ``wear`` (a WearMesh) the Archard wear is added to wear.depth."""
         s = self.system
         n_rec = -(-n_steps // record_every)
         rec = np.zeros((max(n_rec, 1), 2, KN.N_REC))
-        record_wear = depth is not None
-        if depth is None:
-            depth = np.zeros((2, 2, 2))
-            hx, y0, hy = 1.0, 0.0, 1.0
-        else:
-            hx, y0, hy = wear_mesh
-        r = s.rail
-        vol, lost = KN.run_steps(int(n_steps), self.step_index, self.dt, s.params.speed, s.spin, 0.0,
-                                 self.loop[0], self.loop[1], self.fw, s.Pw, s.Pphi, s.Th, self.loop[2], self.loop[3],
-                                 *s.k_csr, *s.c_csr, *s.b_csr, s.kp, s.cp,
-                                 r.k, r.family, r.amplitude, r.rotation, r.motion, r.h_head, r.h_c,
-                                 s.rail_off, s.n_rail,
-                                 np.array([f.ny for f in s.frames]), np.array([f.nz for f in s.frames]),
-                                 np.array([f.e for f in s.frames]), s.res_nn, s.consts, self.height, s.length,
-                                 *self.fields, record_wear, depth, hx, y0, hy, s.params.k_over_h,
-                                 self.qw, self.vw, self.aw, self.qt, self.vt, self.at, self.n_prev,
+        vol, lost = KN.run_steps(int(n_steps), self.step_index, self.stepping, self.wheelset, s.track_matrices,
+                                 s.rail, self.contact, self.railhead, self.fields, wear or NO_WEAR, self.state,
                                  int(record_every), rec)
         self.step_index += int(n_steps)
         return rec[:n_rec], vol, lost
 
-    def energy(self, profile_height_at=None) -> dict:
+    def energy(self) -> dict:
         """Mechanical energy parts (J) at the current step (velocities v_{n-1/2} + dt/2 a_{n-1})."""
         s = self.system
-        vw = self.vw + 0.5 * self.dt * self.aw
-        vt = self.vt + 0.5 * self.dt * self.at
+        st = self.state
+        vw = st.vw + 0.5 * self.dt * st.aw
+        vt = st.vt + 0.5 * self.dt * st.at
         kin = 0.5 * vw @ s.M @ vw + 0.5 * vt @ vt
         Kw_sym = 0.5 * (s.Kw + s.Kw.T)
-        strain = 0.5 * self.qw @ Kw_sym @ self.qw - s.fw @ self.qw + 0.5 * self.qt @ s.K_track @ self.qt
+        strain = (0.5 * st.qw @ Kw_sym @ st.qw - s.constant_force(self.u_ref) @ st.qw
+                  + 0.5 * st.qt @ s.K_track @ st.qt)
         x_c = s.params.speed * self.dt * self.step_index
+        c_force = s.consts[I_CFORCE]
         contact = 0.0
         for c, fr in enumerate(s.frames):
             R = s.rail_rows(x_c, c)
             blk = slice(s.rail_off[c], s.rail_off[c] + s.n_rail)
-            ur = R[:3] @ self.qt[blk]
-            uw = s.Pw[c] @ self.qw
+            ur = R[:3] @ st.qt[blk]
+            uw = s.Pw[c] @ st.qw
             z = self.profile.at(c, x_c)
             dgeo = fr.ny * (ur[1] - uw[1]) + fr.nz * (ur[2] - uw[2]) + fr.nz * z
-            N, deff = KN.normal_force_series(dgeo, s.consts[0], s.res_nn[c], self.n_prev[c, 0])
-            contact += 0.4 * s.consts[0] * max(deff, 0.0) ** 2.5 + 0.5 * s.res_nn[c] * N**2
+            N, deff = KN.normal_force_series(dgeo, c_force, s.res_nn[c], st.contact_memory[c, MEM_N])
+            contact += 0.4 * c_force * max(deff, 0.0) ** 2.5 + 0.5 * s.res_nn[c] * N**2
         return {"kinetic": float(kin), "strain": float(strain), "contact": float(contact),
                 "total": float(kin + strain + contact)}
 
@@ -156,7 +173,7 @@ def check_work(params, profile, passages: int) -> int:
     steps = (lead + passages) * per_passage
     if steps > MAX_STEPS:
         raise InputError(f"the run needs {steps:.3g} time steps ({lead:g} rings of lead-in + {passages} passages of "
-                         f"{per_passage:.3g} steps at speed {params.speed * 3.6:g} km/h, dt {params.dt:g} s), more than "
+                         f"{per_passage:.3g} steps at speed {params.speed / KMH:g} km/h, dt {params.dt:g} s), more than "
                          f"the limit of {MAX_STEPS:.3g} (about 5 min): raise the speed or dt, or shorten the ring, "
                          "the lead-in or the run")
     return int(steps)

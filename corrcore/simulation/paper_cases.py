@@ -22,12 +22,13 @@ import numpy as np
 
 from corrcore.simulation.parameters import SimulationParameters
 from corrcore.simulation.roughness import sinusoid, sleeper_spacing
+from corrcore.units import KMH
 
 CASES = {
     "simulation_1": {"label": "B-F", "speed_kmh": 142.0, "wavelength_m": 0.11, "amplitude_m": 100e-6, "bays": 11,
-                     "excitation_hz": 142.0 / 3.6 / 0.11},
+                     "excitation_hz": 142.0 * KMH / 0.11},
     "simulation_2": {"label": "B-B", "speed_kmh": 198.0, "wavelength_m": 0.156, "amplitude_m": 100e-6, "bays": 13,
-                     "excitation_hz": 198.0 / 3.6 / 0.156},
+                     "excitation_hz": 198.0 * KMH / 0.156},
 }
 
 PAPER_STATEMENTS = {
@@ -43,7 +44,7 @@ PAPER_STATEMENTS = {
 def case_inputs(name: str, model: str = "rotating", **overrides):
     """(SimulationParameters, RailProfile) of a paper case for a wheelset model."""
     c = CASES[name]
-    params = SimulationParameters(speed=c["speed_kmh"] / 3.6, wheelset_model=model, **overrides)
+    params = SimulationParameters(speed=c["speed_kmh"] * KMH, wheelset_model=model, **overrides)
     profile = sinusoid(c["bays"] * sleeper_spacing(), c["wavelength_m"], c["amplitude_m"], dx=params.wear_dx)
     return params, profile
 

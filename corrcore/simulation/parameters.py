@@ -8,10 +8,12 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from corrcore.contact.wear import ARCHARD_K_OVER_H
 from corrcore.errors import InputError, check_range
-from corrcore.wheelset.model import DEFAULT_DAMPING_RATIO
+from corrcore.track.parameters import TrackParameters
+from corrcore.units import KMH
+from corrcore.wheelset.model import DEFAULT_DAMPING_RATIO, MODEL_KINDS
 
-WHEELSET_MODELS = ("rotating", "nonrotating", "rigid")
 MAX_LEAD_IN = 40.0
 """Largest lead-in, cyclic track lengths (also the cap of the automatic choice)."""
 
@@ -78,8 +80,11 @@ class SimulationParameters:
                            enter as the track's static residual flexibility, in series with the Hertz
                            spring at the contact (and with the pads). 3000 Hz is 30 % cheaper but
                            changes the vertical force amplitude of simulation 1 by 6 % (measured).
-    friction       -       0.3 (Table 1).
-    k_over_h       m2/N    3.4e-14 (paper section 2.4).
+    friction       -       0.3: wheel-rail friction coefficient, the track's (TrackParameters.friction_coefficient,
+                           Table 1). :func:`corrcore.simulation.integrator.build` builds the track with it;
+                           a track passed in must have the same (the contact reads the track's; InputError
+                           otherwise).
+    k_over_h       m2/N    3.4e-14: Archard k/H (corrcore.contact.wear.ARCHARD_K_OVER_H, paper section 2.4).
     wear_dx        m       1e-3: spacing of the rail mesh and of the profile along x.
     wear_ny        -       41 nodes across the railhead, from -wear_half_width to +wear_half_width.
     wear_half_width m      0.02.
@@ -98,7 +103,7 @@ class SimulationParameters:
                            run (docs/simulation.md, "Wheelset mass").
     """
 
-    speed: float = 142.0 / 3.6
+    speed: float = 142.0 * KMH
     wheelset_model: str = "rotating"
     static_load: float = 200e3
     dt: float = 1e-5
@@ -108,8 +113,8 @@ class SimulationParameters:
     wheelset_damping_ratio: float = DEFAULT_DAMPING_RATIO
     stress_stiffening: bool = True
     rail_max_frequency_hz: float = 6000.0
-    friction: float = 0.3
-    k_over_h: float = 3.4e-14
+    friction: float = TrackParameters.friction_coefficient
+    k_over_h: float = ARCHARD_K_OVER_H
     wear_dx: float = 1e-3
     wear_ny: int = 41
     wear_half_width: float = 0.02
@@ -120,8 +125,8 @@ class SimulationParameters:
 
     def __post_init__(self):
         check_range("speed", self.speed, 0.0, 150.0, low_open=True, unit="m/s")
-        if self.wheelset_model not in WHEELSET_MODELS:
-            raise InputError(f"wheelset_model = {self.wheelset_model!r} is not one of {WHEELSET_MODELS}")
+        if self.wheelset_model not in MODEL_KINDS:
+            raise InputError(f"wheelset_model = {self.wheelset_model!r} is not one of {MODEL_KINDS}")
         check_range("static_load", self.static_load, 0.0, 2e6, low_open=True, unit="N")
         check_range("dt", self.dt, 1e-7, 5e-5, unit="s")
         if self.lead_in is not None:

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corrcore.simulation import _kernels as KN
+from corrcore.simulation.arrays import WearMesh
 from corrcore.simulation.integrator import Stepper, build, check_work, lead_in_cycles
 from corrcore.simulation.parameters import SimulationParameters
 
@@ -127,7 +128,8 @@ def record_passage(stepper: Stepper, passages: int = 1, record_every: int = 1) -
     depth = np.zeros((2, nx, p.wear_ny))
     t0 = stepper.step_index * stepper.dt
     n = stepper.steps_per_passage * passages
-    rec, vol, lost = stepper.run(n, record_every, depth, (s.length / nx, wear_y[0], wear_y[1] - wear_y[0]))
+    mesh = WearMesh(depth, s.length / nx, float(wear_y[0]), float(wear_y[1] - wear_y[0]), float(p.k_over_h), True)
+    rec, vol, lost = stepper.run(n, record_every, mesh)
     t = t0 + np.arange(rec.shape[0]) * record_every * stepper.dt
     x = np.mod(rec[:, 0, KN.REC_X], s.length)
     info = {"dt_s": stepper.dt, "steps_per_passage": stepper.steps_per_passage, "passages": passages,

@@ -1,35 +1,52 @@
 """Numba kernels of the track model: plain float64 arrays and scalars in, outputs filled in place.
 
-Modal arrays of one rail (ordering [vertical | lateral | torsion], see corrcore.track.model):
-    k (rad/m), family (0 cos, 1 sin), amplitude, motion (0 vertical, 1 lateral, 2 torsion).
+Rail modes of one rail: :class:`corrcore.track.rail.RailheadModes` (ordering [vertical | lateral |
+torsion], see corrcore.track.model); :func:`railhead_rows` is the numba transcription of
+:func:`corrcore.track.rail.railhead_rows`, the railhead kinematics of the track and of the coupled
+simulation.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
-def head_rows(k, family, amplitude, motion, x, y_offset, h_head, out):
-    """out[0, :] = lateral row (u_y = v - h_head phi), out[1, :] = vertical row (u_z = w + e phi)
-    of the railhead point (x, lateral offset e = y_offset) over one rail's modal coordinates."""
-    for j in range(k.size):
-        arg = k[j] * x
-        s = amplitude[j] * (np.cos(arg) if family[j] == 0 else np.sin(arg))
-        m = motion[j]
-        if m == 0:
-            out[0, j] = 0.0
-            out[1, j] = s
-        elif m == 1:
-            out[0, j] = s
-            out[1, j] = 0.0
+@njit(cache=True, nogil=True)
+def railhead_rows(rail, x, e, out):
+    """out (5, n_rail): rows of (u_x, u_y, u_z, theta_y, theta_z) at the railhead point (x, offset e)
+    over one rail's modal coordinates (``rail`` a RailheadModes; corrcore.track.rail, "Rail kinematics")."""
+    h_head = rail.h_head
+    h_c = rail.h_c
+    for j in range(rail.wavenumber.size):
+        arg = rail.wavenumber[j] * x
+        c = math.cos(arg)
+        s = math.sin(arg)
+        if rail.family[j] == 0:
+            shape = rail.amplitude[j] * c
+            psi = rail.rotation[j] * s
         else:
-            out[0, j] = -h_head * s
-            out[1, j] = y_offset * s
+            shape = rail.amplitude[j] * s
+            psi = -rail.rotation[j] * c
+        for r in range(5):
+            out[r, j] = 0.0
+        m = rail.motion[j]
+        if m == 0:
+            out[0, j] = -h_c * psi
+            out[2, j] = shape
+            out[3, j] = -psi
+        elif m == 1:
+            out[0, j] = -e * psi
+            out[1, j] = shape
+            out[4, j] = psi
+        else:
+            out[1, j] = -h_head * shape
+            out[2, j] = e * shape
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, nogil=True, fastmath=True)
 def newmark_step(S, C, q, v, a, Q, h, q_new, v_new, a_new):
     """One step of the Newmark average-acceleration rule (gamma = 1/2, beta = 1/4) for
     q'' + C q' + K q = Q with unit mass matrix; S = (K + 2/h C + 4/h^2 I)^-1, Q at the new time.
@@ -56,36 +73,39 @@ def newmark_step(S, C, q, v, a, Q, h, q_new, v_new, a_new):
         a_new[i] = 4.0 / (h * h) * dq - 4.0 / h * v[i] - a[i]
 
 
-@njit(cache=True)
-def moving_load_loop(S, C, K, k, family, amplitude, motion, offset, x0, speed, Fy, Fz, y_offset,
-                     h_head, dt, with_energy, q, v, a, out_u, out_v, out_energy, out_work, out_work_c):
-    """March a constant railhead force (Fy, Fz) moving at x0 + speed t over the track.
+@njit(cache=True, nogil=True)
+def moving_load_loop(S, C, K, rail, load, dt, with_energy, q, v, a, out_u, out_v, out_energy, out_work, out_work_c):
+    """March a constant railhead force moving at x0 + speed t over the track.
 
-    q, v, a: initial state (overwritten with the final one). ``offset``: first index of the loaded
-    rail's block in q. Outputs per time level i = 0..n (length n+1): railhead (u_y, u_z) and
-    velocities under the load (modal part), stored energy 1/2 v.v + 1/2 q.K.q, work of the force
-    (discrete trapezoid on dq, exactly balanced by the scheme) and continuous work int F.u_t dt. The O(n^2) energy is only
-    computed when ``with_energy``.
+    ``rail``: RailheadModes; ``load``: corrcore.track.moving_load.MovingLoad (rail offset = first index
+    of the loaded rail's block in q, x0, speed, force F_y, F_z, lateral offset on the head).
+    q, v, a: initial state (overwritten with the final one). Outputs per time level i = 0..n (length
+    n+1): railhead (u_y, u_z) and velocities under the load (modal part), stored energy
+    1/2 v.v + 1/2 q.K.q, work of the force (discrete trapezoid on dq, exactly balanced by the scheme)
+    and continuous work int F.u_t dt. The O(n^2) energy is only computed when ``with_energy``.
     """
-    n_rail = k.size
+    n_rail = rail.wavenumber.size
     n = q.size
-    rows = np.empty((2, n_rail))
+    offset = load.rail_offset
+    Fy = load.force_y
+    Fz = load.force_z
+    rows = np.empty((5, n_rail))
     Q = np.zeros(n)
     q1 = np.empty(n); v1 = np.empty(n); a1 = np.empty(n)
     nt = out_u.shape[0]
-    head_rows(k, family, amplitude, motion, x0, y_offset, h_head, rows)
+    railhead_rows(rail, load.x0, load.y_offset, rows)
     Q_old = np.zeros(n)
     for j in range(n_rail):
-        Q_old[offset + j] = rows[0, j] * Fy + rows[1, j] * Fz
+        Q_old[offset + j] = rows[1, j] * Fy + rows[2, j] * Fz
     power_old = 0.0
     for i in range(nt):
-        x = x0 + speed * dt * i
-        head_rows(k, family, amplitude, motion, x, y_offset, h_head, rows)
+        x = load.x0 + load.speed * dt * i
+        railhead_rows(rail, x, load.y_offset, rows)
         if i > 0:
             for j in range(n):
                 Q[j] = 0.0
             for j in range(n_rail):
-                Q[offset + j] = rows[0, j] * Fy + rows[1, j] * Fz
+                Q[offset + j] = rows[1, j] * Fy + rows[2, j] * Fz
             newmark_step(S, C, q, v, a, Q, dt, q1, v1, a1)
             dw = 0.0
             for j in range(n):
@@ -95,8 +115,8 @@ def moving_load_loop(S, C, K, k, family, amplitude, motion, offset, x0, speed, F
             out_work[i] = out_work[i - 1] + dw
         uy = 0.0; uz = 0.0; vy = 0.0; vz = 0.0
         for j in range(n_rail):
-            uy += rows[0, j] * q[offset + j]; uz += rows[1, j] * q[offset + j]
-            vy += rows[0, j] * v[offset + j]; vz += rows[1, j] * v[offset + j]
+            uy += rows[1, j] * q[offset + j]; uz += rows[2, j] * q[offset + j]
+            vy += rows[1, j] * v[offset + j]; vz += rows[2, j] * v[offset + j]
         out_u[i, 0] = uy; out_u[i, 1] = uz
         out_v[i, 0] = vy; out_v[i, 1] = vz
         power = Fy * vy + Fz * vz
@@ -114,7 +134,7 @@ def moving_load_loop(S, C, K, k, family, amplitude, motion, offset, x0, speed, F
         out_energy[i] = e
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def solve_batched(A, B, X):
     """Solve A[i] X[i] = B[i] for a batch of small complex systems (Gaussian elimination with
     partial pivoting), A (n_batch, n, n), B and X (n_batch, n, m). A and B are not modified.

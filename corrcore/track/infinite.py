@@ -149,7 +149,7 @@ class RailMotion:
 def rail_motions(section: RailSection) -> tuple[RailMotion, RailMotion, RailMotion]:
     """(vertical, lateral, torsion) of the rail, the data of :func:`corrcore.track.rail.rail_modes`."""
     s = section
-    E, G, rho, A = s.young_modulus, s.shear_modulus, s.density, s.area
+    E, G, rho, A = s.youngs_modulus, s.shear_modulus, s.density, s.area
     vert = RailMotion((0.0, E * s.second_moment_vertical, s.shear_coefficient_vertical * G * A, rho * A,
                        rho * s.second_moment_vertical))
     lat = RailMotion((0.0, E * s.second_moment_lateral, s.shear_coefficient_lateral * G * A, rho * A,

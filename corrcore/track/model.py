@@ -34,8 +34,8 @@ import numpy as np
 
 from corrcore.errors import InputError
 from corrcore.track.parameters import RailPad, RailSection, TrackParameters
-from corrcore.track.rail import (LATERAL, TORSION, VERTICAL, RailModes, foot_coefficients,
-                                 head_coefficients, rail_modes, residual_pairs)
+from corrcore.track.rail import (LATERAL, TORSION, VERTICAL, RailheadModes, RailModes, foot_coefficients,
+                                 head_coefficients, rail_modes, railhead_modes, railhead_rows, residual_pairs)
 from corrcore.track.sleeper import SleeperModes, sleeper_modes
 
 
@@ -95,6 +95,17 @@ class TrackModel:
         lat = self.rail.rows(x, head_coefficients(self.rail.section, "lateral", y_offset), derivative)
         ver = self.rail.rows(x, head_coefficients(self.rail.section, "vertical", y_offset), derivative)
         return np.stack([lat, ver], axis=1)
+
+    @cached_property
+    def railhead_modes(self) -> RailheadModes:
+        """One rail's modes as plain arrays (the same for both rails) for :meth:`railhead_rows` and
+        the numba kernel :func:`corrcore.track._kernels.railhead_rows`."""
+        return railhead_modes(self.rail)
+
+    def railhead_rows(self, x: float, y_offset: float = 0.0) -> np.ndarray:
+        """Rows (5, n_rail) over ONE rail's modal coordinates of the railhead point (x, y_offset):
+        (u_x, u_y, u_z, theta_y, theta_z), corrcore.track.rail "Rail kinematics"."""
+        return railhead_rows(self.railhead_modes, float(x), float(y_offset))
 
     def head_rows(self, rail: int, x: float, y_offset: float = 0.0) -> np.ndarray:
         """Rows (2, n_dof): railhead (u_y, u_z) of ``rail`` at x, offset y_offset, in terms of q."""

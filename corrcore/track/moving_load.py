@@ -7,8 +7,8 @@ at the contact points and the generalised forces of the contact forces. With the
     u_c = R(x_c, e) q [+ residual_flexibility(e, e) F],   u_c' (material) = R(x_c, e) q',
     Q   = R(x_c, e)^T F,
 
-with R from ``TrackModel.head_rows_local`` (or the numba kernel ``_kernels.head_rows`` on the plain
-arrays of :class:`TrackArrays`); ``TrackModel.point_forces`` sums several contact forces into Q,
+with R from ``TrackModel.head_rows_local`` (or the numba kernel ``_kernels.railhead_rows`` on the
+rail arrays of :class:`TrackArrays`); ``TrackModel.point_forces`` sums several contact forces into Q,
 ``TrackModel.rail_displacement`` / ``rail_velocity`` evaluate the railhead state. :class:`NewmarkStepper` advances the track alone with the
 average-acceleration rule; :func:`run_moving_load` drives it with a constant moving force.
 """
@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -25,36 +26,38 @@ import scipy.linalg
 from corrcore.errors import InputError, check_range
 from corrcore.track import _kernels
 from corrcore.track.model import TrackModel, _check_rail
+from corrcore.track.rail import RailheadModes
 
 
 @dataclass(frozen=True)
 class TrackArrays:
-    """Plain float64/int64 arrays of one rail's modes for numba kernels (same for both rails).
+    """Plain arrays of the track for numba kernels: ``rail`` the modes of one rail (the same for both
+    rails; :class:`corrcore.track.rail.RailheadModes`), rail_offsets: first index of rail 0 / rail 1
+    in q; K, C: (n_dof, n_dof)."""
 
-    k, family, amplitude, motion: see corrcore.track._kernels; h_head: railhead height above the
-    shear centre (m); rail_offsets: first index of rail 0 / rail 1 in q; K, C: (n_dof, n_dof).
-    """
-
-    k: np.ndarray
-    family: np.ndarray
-    amplitude: np.ndarray
-    motion: np.ndarray
-    h_head: float
+    rail: RailheadModes
     rail_offsets: tuple[int, int]
     K: np.ndarray
     C: np.ndarray
 
 
+class MovingLoad(NamedTuple):
+    """A constant railhead force for :func:`corrcore.track._kernels.moving_load_loop`: first index
+    rail_offset of the loaded rail's block in q, start x0 (m), speed (m/s), force (force_y, force_z) (N)
+    at the lateral offset y_offset (m) on the head."""
+
+    rail_offset: int
+    x0: float
+    speed: float
+    force_y: float
+    force_z: float
+    y_offset: float
+
+
 def track_arrays(model: TrackModel, damped: bool = True) -> TrackArrays:
     """The model as plain arrays; ``damped=False`` zeroes C (for energy checks)."""
-    ms = model.rail.motions
-    k = np.concatenate([m.wavenumber for m in ms])
-    fam = np.concatenate([m.family for m in ms]).astype(np.int64)
-    amp = np.concatenate([m.amplitude for m in ms])
-    mot = np.concatenate([np.full(m.count, i, np.int64) for i, m in enumerate(ms)])
     K, C = model.matrices
-    return TrackArrays(k, fam, amp, mot, model.rail.section.head_above_shear_centre,
-                       (0, model.n_rail), K, C if damped else np.zeros_like(C))
+    return TrackArrays(model.railhead_modes, (0, model.n_rail), K, C if damped else np.zeros_like(C))
 
 
 class NewmarkStepper:
@@ -163,9 +166,10 @@ def run_moving_load(model: TrackModel, speed: float, force=(0.0, -100e3), durati
     u = np.zeros((nt, 2)); v = np.zeros((nt, 2))
     energy = np.zeros(nt); work = np.zeros(nt); work_c = np.zeros(nt)
     q_, v_, a_ = st.q.copy(), st.v.copy(), st.a.copy()
-    _kernels.moving_load_loop(st.S, arr.C, arr.K, arr.k, arr.family, arr.amplitude, arr.motion,
-                              arr.rail_offsets[rail], x0, speed, F[0], F[1], y_offset, arr.h_head, dt,
-                              with_energy, q_, v_, a_, u, v, energy, work, work_c)
+    load = MovingLoad(int(arr.rail_offsets[rail]), float(x0), float(speed), float(F[0]), float(F[1]),
+                      float(y_offset))
+    _kernels.moving_load_loop(st.S, arr.C, arr.K, arr.rail, load, float(dt), bool(with_energy), q_, v_, a_,
+                              u, v, energy, work, work_c)
     u += (model.residual_flexibility(y_offset, y_offset) @ F)[None, :]
     t = np.arange(nt) * dt
     return MovingLoadResult(t, x0 + speed * t, u, v, energy, work, work_c, float(speed), tuple(F),

@@ -31,7 +31,7 @@ class RailSection:
     """One rail: material and cross-section (UIC60 / EN 13674-1 60E1 by default).
 
     density             kg/m^3   7850                        Table 1
-    young_modulus       Pa       2.1e11                      Table 1
+    youngs_modulus      Pa       2.1e11                      Table 1
     shear_modulus       Pa       0.81e11                     Table 1
     area                m^2      7.69e-3                     Table 1
     second_moment_vertical  m^4  30.55e-6 (vertical bending, about the horizontal axis)   Table 1
@@ -48,6 +48,10 @@ class RailSection:
     shear_centre_height m        0.038: AREMA 119 RE, height of shear centre above base 1.51 in.
     head_height         m        0.172: EN 13674-1 60E1 rail height 172 mm (top of the head =
         the running surface, where the contact force acts).
+    neutral_axis_height m        0.0809: EN 13674-1 60E1, height of the neutral axis of vertical
+        bending above the foot, 80.9 mm. The running surface lies head_above_neutral_axis = 91.1 mm
+        above it: the lever of the section rotation in the railhead's longitudinal motion
+        (corrcore.track.rail, "Rail kinematics").
     loss_factor         -        0.02: rail material/structural damping as a loss factor, the value
         commonly used for rails (e.g. Thompson, "Railway Noise and Vibration", Elsevier 2009,
         and the TWINS rolling-noise model). Realised as modal viscous damping zeta_k = loss_factor / 2 of each rail mode.
@@ -55,7 +59,7 @@ class RailSection:
     """
 
     density: float = 7850.0
-    young_modulus: float = 2.1e11
+    youngs_modulus: float = 2.1e11
     shear_modulus: float = 0.81e11
     area: float = 7.69e-3
     second_moment_vertical: float = 30.55e-6
@@ -66,23 +70,32 @@ class RailSection:
     polar_moment: float = 30.55e-6 + 5.123e-6
     shear_centre_height: float = 0.038
     head_height: float = 0.172
+    neutral_axis_height: float = 0.0809
     loss_factor: float = 0.02
 
     def __post_init__(self):
-        _positive(self, ["density", "young_modulus", "shear_modulus", "area", "second_moment_vertical",
+        _positive(self, ["density", "youngs_modulus", "shear_modulus", "area", "second_moment_vertical",
                          "shear_coefficient_vertical", "second_moment_lateral",
                          "shear_coefficient_lateral", "torsion_constant", "polar_moment",
-                         "shear_centre_height", "head_height", "loss_factor"],
+                         "shear_centre_height", "head_height", "neutral_axis_height", "loss_factor"],
                   allow_zero=("loss_factor",))
         check_range("RailSection.loss_factor", self.loss_factor, 0.0, 1.0)
         if self.head_height <= self.shear_centre_height:
             raise InputError(f"RailSection.head_height = {self.head_height:g} m must exceed "
                              f"shear_centre_height = {self.shear_centre_height:g} m")
+        if self.head_height <= self.neutral_axis_height:
+            raise InputError(f"RailSection.head_height = {self.head_height:g} m must exceed "
+                             f"neutral_axis_height = {self.neutral_axis_height:g} m")
 
     @property
     def head_above_shear_centre(self) -> float:
         """Height of the running surface above the shear centre, m."""
         return self.head_height - self.shear_centre_height
+
+    @property
+    def head_above_neutral_axis(self) -> float:
+        """Height of the running surface above the neutral axis of vertical bending, m."""
+        return self.head_height - self.neutral_axis_height
 
     @property
     def foot_below_shear_centre(self) -> float:
@@ -211,7 +224,8 @@ class TrackParameters:
         lies a few % low (11 bays: 1032 Hz against 1069 Hz on the infinite track,
         ``track_receptance(..., track='infinite')``).
     sleeper_max_frequency_hz Hz   6000: free-free sleeper modes kept (rigid modes always kept).
-    friction_coefficient     -    0.3  Table 1 (wheel-rail; stored with the preset, used by contact).
+    friction_coefficient     -    0.3  Table 1: wheel-rail friction. The coupled simulation's contact reads
+        it (corrcore.simulation.coupled.assemble); SimulationParameters.friction must agree with it.
     """
 
     rail: RailSection = field(default_factory=RailSection)

@@ -25,14 +25,23 @@ Rail kinematics (section axes: v lateral displacement of the shear-centre axis, 
 phi twist about x, right-handed). A point of the section at lateral offset e and height h above the
 shear centre moves by
     u_y = v - h phi,     u_z = w + e phi.
+At the railhead point (x, e) of the running surface (h = h_head above the shear centre, h_c above
+the neutral axis of vertical bending) the five rows of :func:`railhead_rows` (the one statement of
+the railhead kinematics; the numba kernel :func:`corrcore.track._kernels.railhead_rows` is its
+transcription) are
+    u_x = -h_c psi_v - e psi_l     (Timoshenko section rotations of vertical and lateral bending)
+    u_y = v - h_head phi,  u_z = w + e phi
+    theta_y = -psi_v,  theta_z = psi_l    (section rotations; torsion has no component on them)
+with psi = Psi sin kx (cosine family) or -Psi cos kx (sine family).
 Neglected: the inertial coupling of lateral bending and torsion through the offset of centroid and
-shear centre, warping stiffness, and the rail's cant. Lateral and vertical rail motions are
-independent; they couple only through the pads and sleepers.
+shear centre, warping stiffness (no u_x from torsion), and the rail's cant. Lateral and vertical
+rail motions are independent; they couple only through the pads and sleepers.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -222,9 +231,9 @@ def foot_coefficients(section: RailSection) -> tuple:
 def rail_modes(section: RailSection, length: float, max_frequency_hz: float) -> RailModes:
     """All modes of one cyclic rail of length ``length`` (m) up to ``max_frequency_hz``."""
     s = section
-    vert = cyclic_timoshenko_modes(length, s.young_modulus, s.shear_modulus, s.shear_coefficient_vertical,
+    vert = cyclic_timoshenko_modes(length, s.youngs_modulus, s.shear_modulus, s.shear_coefficient_vertical,
                                    s.density, s.area, s.second_moment_vertical, max_frequency_hz)
-    lat = cyclic_timoshenko_modes(length, s.young_modulus, s.shear_modulus, s.shear_coefficient_lateral,
+    lat = cyclic_timoshenko_modes(length, s.youngs_modulus, s.shear_modulus, s.shear_coefficient_lateral,
                                   s.density, s.area, s.second_moment_lateral, max_frequency_hz)
     tor = cyclic_torsion_modes(length, s.shear_modulus * s.torsion_constant, s.density * s.polar_moment,
                                max_frequency_hz)
@@ -236,7 +245,7 @@ def pinned_pinned_frequency(section: RailSection, spacing: float) -> float:
     of one sleeper spacing, i.e. the lower dispersion branch at k = pi / spacing (Grassie et al.,
     J. Mech. Eng. Sci. 1982; Knothe & Grassie, VSD 1993)."""
     s = section
-    w2 = timoshenko_omega2([np.pi / spacing], s.young_modulus, s.shear_modulus, s.shear_coefficient_vertical,
+    w2 = timoshenko_omega2([np.pi / spacing], s.youngs_modulus, s.shear_modulus, s.shear_coefficient_vertical,
                            s.density, s.area, s.second_moment_vertical)[0, 0]
     return float(np.sqrt(w2) / (2 * np.pi))
 
@@ -257,7 +266,7 @@ def residual_pairs(section: RailSection, length: float, max_frequency_hz: float,
         return k[keep], weight[keep]
     kappa, I = ((s.shear_coefficient_vertical, s.second_moment_vertical) if motion == VERTICAL
                 else (s.shear_coefficient_lateral, s.second_moment_lateral))
-    E, G, rho, A = s.young_modulus, s.shear_modulus, s.density, s.area
+    E, G, rho, A = s.youngs_modulus, s.shear_modulus, s.density, s.area
     kGA = kappa * G * A
     om2 = timoshenko_omega2(k, E, G, kappa, rho, A, I)
     ks, ws = [], []
@@ -269,3 +278,56 @@ def residual_pairs(section: RailSection, length: float, max_frequency_hz: float,
         ks.append(k[keep])
         ws.append(W2[keep] / w2[keep])
     return np.concatenate(ks), np.concatenate(ws)
+
+
+class RailheadModes(NamedTuple):
+    """One rail's modes as plain arrays for the railhead rows (numba takes this NamedTuple).
+
+    wavenumber (rad/m), family (0 cos, 1 sin), amplitude (translation / twist), rotation (Timoshenko
+    psi amplitude), motion (0 vertical, 1 lateral, 2 torsion), harmonic n (k = 2 pi n / length);
+    h_head: running surface above the shear centre, m; h_c: above the neutral axis, m; length: ring, m.
+    Ordering [vertical | lateral | torsion] as in :class:`RailModes`."""
+
+    wavenumber: np.ndarray
+    family: np.ndarray
+    amplitude: np.ndarray
+    rotation: np.ndarray
+    motion: np.ndarray
+    harmonic: np.ndarray
+    h_head: float
+    h_c: float
+    length: float
+
+
+def railhead_modes(modes: RailModes) -> RailheadModes:
+    """The :class:`RailheadModes` of a rail's modes."""
+    ms = modes.motions
+    sec = modes.section
+    return RailheadModes(np.ascontiguousarray(np.concatenate([m.wavenumber for m in ms]), float),
+                         np.concatenate([m.family for m in ms]).astype(np.int64),
+                         np.ascontiguousarray(np.concatenate([m.amplitude for m in ms]), float),
+                         np.ascontiguousarray(np.concatenate([m.rotation for m in ms]), float),
+                         np.concatenate([np.full(m.count, i, np.int64) for i, m in enumerate(ms)]),
+                         np.concatenate([m.n for m in ms]).astype(np.int64),
+                         float(sec.head_above_shear_centre), float(sec.head_above_neutral_axis),
+                         float(ms[0].length))
+
+
+def railhead_rows(modes: RailheadModes, x: float, e: float) -> np.ndarray:
+    """Rows (5, n_rail) of (u_x, u_y, u_z, theta_y, theta_z) at the railhead point (x, offset e)
+    over one rail's modal coordinates (module docstring, "Rail kinematics")."""
+    a = modes
+    arg = a.wavenumber * x
+    shape = np.where(a.family == 0, np.cos(arg), np.sin(arg)) * a.amplitude
+    psi = np.where(a.family == 0, np.sin(arg), -np.cos(arg)) * a.rotation
+    out = np.zeros((5, a.wavenumber.size))
+    v, lat, tor = a.motion == VERTICAL, a.motion == LATERAL, a.motion == TORSION
+    out[0, v] = -a.h_c * psi[v]
+    out[0, lat] = -e * psi[lat]
+    out[1, lat] = shape[lat]
+    out[1, tor] = -a.h_head * shape[tor]
+    out[2, v] = shape[v]
+    out[2, tor] = e * shape[tor]
+    out[3, v] = -psi[v]
+    out[4, lat] = psi[lat]
+    return out

@@ -15,10 +15,10 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from corrcore.errors import InputError, check_range
+from corrcore.units import KMH
 from corrcore.wheelset.model import MAX_RIM_SPEED, ModalSystem, RotatingModel, max_spin
 from corrcore.wheelset.spectrum import block_kind, block_roots
 
-KMH = 1 / 3.6  # m/s per km/h
 
 MAX_SPEEDS = 10_000
 """Most speeds of one Campbell diagram (the app draws 151; paper Fig. 5 needs about 100). The paper

@@ -21,13 +21,18 @@ import numpy as np
 from scipy.linalg import block_diag
 
 from corrcore.errors import InputError, check_range
+from corrcore.units import KMH
 from corrcore.wheelset.modal_matrices import HarmonicBlock
 from corrcore.wheelset.modes import HarmonicModes
 
-MAX_RIM_SPEED = 1000 / 3.6
+MAX_RIM_SPEED = 1000 * KMH
 """Highest rim speed Omega r_outer, m/s (1000 km/h): there the hoop stress rho v^2 of a steel ring
 is 600 MPa, the yield stress of wheel steel, beyond which the linear prestressed model (eq. 39 with
 the stress stiffening) means nothing. See docs/limits.md."""
+
+
+MODEL_KINDS = ("rotating", "nonrotating", "rigid")
+"""The wheelset model kinds of :meth:`RotatingModel.system` (the coupled run's ``wheelset_model``)."""
 
 
 def max_spin(geometry) -> float:
@@ -166,8 +171,8 @@ class RotatingModel:
         in the matrices (spin only as rolling); rigid: the 6 rigid-body coordinates, rotating terms kept.
         """
         check_range("damping_ratio", damping_ratio, 0.0, 1.0)
-        if model not in ("rotating", "nonrotating", "rigid"):
-            raise InputError(f"model = {model!r} must be 'rotating', 'nonrotating' or 'rigid'")
+        if model not in MODEL_KINDS:
+            raise InputError(f"model = {model!r} must be one of {', '.join(MODEL_KINDS)}")
 
         def diag_blocks(attr):
             return block_diag(*[getattr(b, attr) for b in self.blocks])

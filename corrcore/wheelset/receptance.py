@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from corrcore.errors import InputError
+from corrcore.units import KMH
 from corrcore.wheelset.model import DEFAULT_DAMPING_RATIO, MAX_RIM_SPEED, ModalSystem, RotatingModel, max_spin
 from corrcore.wheelset.spectrum import block_kind
 
@@ -94,7 +95,7 @@ def receptance(model: RotatingModel, spin: float, frequency_hz, pairs=("zz", "xz
     top = max_spin(model.geometry)
     if isinstance(spin, bool) or not np.isfinite(spin) or not 0 <= spin <= top:
         raise InputError(f"speed = {spin!r} rad/s must be finite and within [0, {top:.4g}] rad/s "
-                         f"(rim speed up to {MAX_RIM_SPEED * 3.6:g} km/h; docs/limits.md)")
+                         f"(rim speed up to {MAX_RIM_SPEED / KMH:g} km/h; docs/limits.md)")
     for p in pairs:
         if len(p) != 2 or any(c not in AXES for c in p):
             raise InputError(f"receptance pair {p!r} must be two letters of x, y, z (response, force)")

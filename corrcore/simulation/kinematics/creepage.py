@@ -23,13 +23,10 @@ convective term acts on the longitudinal and lateral components only (the couple
 its z row); without this a steady spin correction would give a growing vertical velocity.
 Wheel angular velocity there: Omega e_y + Theta(v_c) q', Theta = (1/2) curl Phi (rows theta_y, theta_z).
 
-Rail (modal track, corrcore.track): railhead point (x_c, e), material velocity R(x_c) q_t':
-    u_x = -h_c psi_v - e psi_l    (section rotations of vertical and lateral bending; h_c = running
-                                   surface above the neutral axis, e the lateral offset on the head)
-    u_y = v - h_head phi,  u_z = w + e phi    (the track's head rows: lateral bending and torsion)
-    theta_y = -psi_v,  theta_z = psi_l        (section rotations; torsion has no component on n)
-with psi the Timoshenko section rotations of the track's mode shapes (cosine family psi = Psi sin kx,
-sine family psi = -Psi cos kx).
+Rail (modal track): the railhead point (x_c, e) moves with R(x_c, e) q_t, R the five rows
+(u_x, u_y, u_z, theta_y, theta_z) of :func:`corrcore.track.rail.railhead_rows` (the track's railhead
+kinematics: Timoshenko section rotations for u_x, theta_y, theta_z; lateral bending and torsion for
+u_y, u_z), material velocity R(x_c, e) q_t'.
 
 Creepages of the wheel relative to the rail (Kalker; corrcore.contact conventions), with the
 relative lateral displacement dy = u_w,y - u_r,y moving the contact across the cone (rolling radius
@@ -49,10 +46,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-NEUTRAL_AXIS_HEIGHT = 0.0809
-"""Height of the neutral axis of vertical bending above the rail foot, m: EN 13674-1 profile 60E1
-(UIC60), 80.9 mm. With the head height 0.172 m, h_c = 0.0911 m."""
 
 
 @dataclass(frozen=True)
@@ -106,56 +99,6 @@ def wheel_rows(model, r0: float, y: float, coordinate_mask=None, h: float = 1e-4
         m = np.asarray(coordinate_mask, bool)
         P, P_phi, Theta = P[:, m], P_phi[:, m], Theta[:, m]
     return WheelRows(np.ascontiguousarray(P), np.ascontiguousarray(P_phi), np.ascontiguousarray(Theta))
-
-
-@dataclass(frozen=True)
-class RailRows:
-    """Plain arrays of one rail's modes for the rows at a moving railhead point (numba-friendly).
-
-    k (rad/m), family (0 cos, 1 sin), amplitude (translation/twist), rotation (Timoshenko psi
-    amplitude), motion (0 vertical, 1 lateral, 2 torsion), h_head (running surface above the shear
-    centre, m), h_c (running surface above the neutral axis, m).
-    """
-
-    k: np.ndarray
-    family: np.ndarray
-    amplitude: np.ndarray
-    rotation: np.ndarray
-    motion: np.ndarray
-    h_head: float
-    h_c: float
-
-
-def rail_arrays(track) -> RailRows:
-    ms = track.rail.motions
-    sec = track.rail.section
-    return RailRows(np.concatenate([m.wavenumber for m in ms]),
-                    np.concatenate([m.family for m in ms]).astype(np.int64),
-                    np.concatenate([m.amplitude for m in ms]),
-                    np.concatenate([m.rotation for m in ms]),
-                    np.concatenate([np.full(m.count, i, np.int64) for i, m in enumerate(ms)]),
-                    float(sec.head_above_shear_centre), float(sec.head_height - NEUTRAL_AXIS_HEIGHT))
-
-
-def rail_rows(arrays: RailRows, x: float, e: float) -> np.ndarray:
-    """Rows (5, n_rail): (u_x, u_y, u_z, theta_y, theta_z) of the railhead point (x, offset e).
-
-    Pure numpy reference of :func:`corrcore.simulation._kernels.rail_rows`."""
-    a = arrays
-    arg = a.k * x
-    shape = np.where(a.family == 0, np.cos(arg), np.sin(arg)) * a.amplitude
-    psi = np.where(a.family == 0, np.sin(arg), -np.cos(arg)) * a.rotation
-    out = np.zeros((5, a.k.size))
-    v, lat, tor = a.motion == 0, a.motion == 1, a.motion == 2
-    out[0, v] = -a.h_c * psi[v]
-    out[0, lat] = -e * psi[lat]
-    out[1, lat] = shape[lat]
-    out[1, tor] = -a.h_head * shape[tor]
-    out[2, v] = shape[v]
-    out[2, tor] = e * shape[tor]
-    out[3, v] = -psi[v]
-    out[4, lat] = psi[lat]
-    return out
 
 
 def creepages(frame: ContactFrame, speed: float, spin: float, u_w, v_w, omega_w, u_r, v_r, omega_r):
