@@ -90,15 +90,18 @@ def model_for(geometry, element_size: float | None = None, f_max_hz: float | Non
         return model
     estimate_build(geometry, h, f)                    # a refused size: no process at all
     limits = build_limits()
-    with _key_lock(model_key(geometry, h, f, None)), _slots:
+    key = model_key(geometry, h, f, None)
+    with _key_lock(key), _slots:
         model = find_cached_model(geometry, h, f, folder=folder)     # built meanwhile by another session
         if model is None:
-            for _ in run_job("build", (geometry.to_dict(), h, f, str(folder)), limits, what="the wheelset build"):
-                pass
+            messages = list(run_job("build", (geometry.to_dict(), h, f, str(folder)), limits,
+                                    what="the wheelset build"))
             model = find_cached_model(geometry, h, f, folder=folder)
     if model is None:
-        raise JobError(f"the wheelset built in the background is not in the model cache {str(folder)!r} "
-                       "(full or unwritable?)")
+        built = dict(messages).get("built")
+        why = ("the solver's source files changed since the server started: restart it" if built != key
+               else "full or unwritable?")
+        raise JobError(f"the wheelset built in the background is not in the model cache {str(folder)!r} ({why})")
     return model
 
 
@@ -107,5 +110,7 @@ def build_job(payload, send) -> None:
     geometry, h, f, folder = payload
     os.environ["CORRCORE_CACHE_DIR"] = folder
     from corrcore.wheelset import cached_model, geometry_from_dict
-    cached_model(geometry_from_dict(geometry), h, f)
-    send(("built", None))
+    from corrcore.wheelset.cache import model_key
+    solid = geometry_from_dict(geometry)
+    cached_model(solid, h, f)
+    send(("built", model_key(solid, h, f, None)))      # the key it is stored under
