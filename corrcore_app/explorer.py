@@ -4,17 +4,18 @@ Set parameters (in Python, or through the sidebar widgets) and the views follow:
 ``explorer.speed_kmh = 142`` moves the Campbell speed line and recomputes the receptance only.
 Without a server (tests, notebooks) every update runs synchronously; in a served session the
 slow ones (a new wheelset model, a new track model) run in a worker thread and are applied to the
-session's document when done, so one session never blocks another. An input the solver rejects
-(:class:`corrcore.errors.InputError`) or a failed computation shows a notification and the alert
-above the plots, and the last good result stays on screen.
+session's document when done, so one session never blocks another; a new wheelset model is built in
+a child process with memory and time limits (:mod:`corrcore_app.builds`). An input the solver
+rejects (:class:`corrcore.errors.InputError`, the user's mistake) shows its message; anything else
+is logged with its traceback and shown as "Internal error: ... (logged)". Either way a notification
+and the alert above the plots appear, the last good result stays on screen and the wheelset
+selectors return to what the plots show.
 """
 
 from __future__ import annotations
 
 import functools
 import logging
-from collections import OrderedDict
-
 import panel as pn
 import param
 
@@ -24,15 +25,16 @@ from corrcore.errors import InputError
 from corrcore_app import compute as C
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
 from corrcore_app.layout import CASES, ExplorerLayout, simulation_available  # noqa: F401 (re-exported)
-from corrcore_app.runner import StudyRunner
+from corrcore_app.runner import RunCache, StudyRunner
 from corrcore_app.runs import STUDY_FACTORS, ExplorerRuns  # noqa: F401 (re-exported)
 from corrcore_app.viewer3d import DISPLAY_HZ
 
 log = logging.getLogger(__name__)
 
-# finished runs, shared by every session of the process (keys hold every parameter of a run)
-_SHARED_STUDIES: OrderedDict = OrderedDict()
-_SHARED_WEAR: OrderedDict = OrderedDict()
+# finished runs, shared by every session of the process (keys hold every parameter of a run);
+# a track study is about 7 x 10 kB, a 100-simulation wear run about 10 MB
+_SHARED_STUDIES = RunCache(max_entries=32, max_bytes=32 * 2**20)
+_SHARED_WEAR = RunCache(max_entries=16, max_bytes=256 * 2**20)
 
 
 @functools.lru_cache(maxsize=4)
@@ -96,6 +98,8 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
         self.study_results: list = []
         self._labels: list[str] = []
         self._model_key: str | None = None
+        self._shown_selection: tuple | None = None     # (geometry, uploaded, model_kind, stress) on screen
+        self._closed = False                           # the session has ended: no more page updates
         self.campbell.lines.selected.on_change("indices", self._on_branch_tap)
         self._scene_caption = pn.pane.Markdown("", css_classes=["corrcore-scene-caption"], sizing_mode="stretch_width")
         self._alert = pn.pane.Alert("", alert_type="danger", visible=False, css_classes=["corrcore-error"])
@@ -132,15 +136,18 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
         self._initialised = False
 
     # -- plumbing -----------------------------------------------------------------------------
-    def _run(self, kind: str, compute, apply) -> None:
+    def _run(self, kind: str, compute, apply, on_error=None) -> None:
         """compute() then apply(result); in a served session compute runs in a worker thread and
-        only the newest request of each kind is applied. Errors keep the last good result."""
+        only the newest request of each kind is applied. Errors keep the last good result (and call
+        ``on_error()``)."""
         if self._doc is None:
             try:
                 apply(compute())
                 self._clear_error()
             except Exception as exc:
                 self._report(exc)
+                if on_error is not None:
+                    on_error()
             return
         version = self._versions[kind] = self._versions.get(kind, 0) + 1
         self.busy = True
@@ -150,32 +157,39 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
                 result, exc = compute(), None
             except Exception as e:  # reported on the session's thread
                 result, exc = None, e
-            self._doc.add_next_tick_callback(functools.partial(self._finish, kind, version, apply, result, exc))
+            self._schedule(functools.partial(self._finish, kind, version, apply, result, exc, on_error))
         self._pool.submit(work)
 
-    def _finish(self, kind, version, apply, result, exc) -> None:
+    def _finish(self, kind, version, apply, result, exc, on_error=None) -> None:
         self.busy = False
         if self._versions.get(kind) != version:
             return  # superseded by a newer request
-        if exc is not None:
-            self._report(exc)
-            return
-        try:
-            apply(result)
-            self._clear_error()
-        except Exception as e:
-            self._report(e)
+        if exc is None:
+            try:
+                apply(result)
+                self._clear_error()
+                return
+            except Exception as e:
+                exc = e
+        self._report(exc)
+        if on_error is not None:
+            on_error()
 
     def _report(self, exc: Exception) -> None:
+        """Show an error: an InputError's message is the user's; anything else is a bug, logged with
+        its traceback (and the child process's) and shown as an internal error."""
         if isinstance(exc, InputError):
             msg = str(exc)
         else:
-            log.exception("computation failed", exc_info=exc)
-            msg = f"The computation failed ({type(exc).__name__}: {exc}); the last good result is kept."
+            child = getattr(exc, "child_traceback", "")
+            log.error("internal error in the Corrugation Explorer%s", f"; in the child process:\n{child}" if child else "",
+                      exc_info=exc)
+            what = str(exc) if hasattr(exc, "child_traceback") else f"{type(exc).__name__}: {exc}"
+            msg = f"Internal error: {what} (logged); the last good result is kept."
         self.error = msg
         self._alert.object = msg
         self._alert.visible = True
-        if pn.state.notifications is not None and self._doc is not None:
+        if pn.state.notifications is not None and self._doc is not None and not self._closed:
             pn.state.notifications.error(msg, duration=8000)
 
     def _clear_error(self) -> None:
@@ -197,7 +211,18 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
         return C.geometry_key(self.geometry, self.uploaded)
 
     def _update_wheelset(self, *events) -> None:
-        key, kind, stress = self._key(), self.model_kind, self.stress_stiffening
+        try:
+            key = self._key()
+        except InputError as exc:
+            self._report(exc)
+            self._revert_wheelset()
+            return
+        kind, stress = self.model_kind, self.stress_stiffening
+        selection = (self.geometry, self.uploaded, kind, stress)
+        if self._model_key is not None and self._shown_selection is not None and \
+                (key, kind, stress) == (self._model_key, *self._shown_selection[2:]):
+            self._versions["wheelset"] = self._versions.get("wheelset", 0) + 1   # drop a pending other one
+            return                       # already on screen (e.g. the selectors were reverted)
         speed, damping = self.speed_kmh, self.damping_percent
 
         def compute():
@@ -209,6 +234,7 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
         def apply(out):
             key, result, now, rest = out
             self._model_key, self.campbell_result = key, result
+            self._shown_selection = selection
             self.receptance_now, self.receptance_rest = now, rest
             self._labels = C.branch_labels(result)
             self.campbell.set_diagram(C.campbell_lines(result), C.crossing_points(result))
@@ -221,7 +247,16 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
                 self.mode = keep
             self._status.object = self._describe()
             self._update_mode()
-        self._run("wheelset", compute, apply)
+        self._run("wheelset", compute, apply, on_error=self._revert_wheelset)
+
+    def _revert_wheelset(self) -> None:
+        """After a failed wheelset update: the selectors show again what the plots show (the
+        geometry choice offers "uploaded" only while a good upload is on hand)."""
+        if self._shown_selection is None:
+            return
+        geometry, uploaded, kind, stress = self._shown_selection
+        self.param.update(geometry=geometry, uploaded=uploaded, model_kind=kind, stress_stiffening=stress)
+        self.param.geometry.objects = list(C.PRESETS) + (["uploaded"] if uploaded is not None else [])
 
     def _update_speed(self, *events) -> None:
         self.campbell.set_speed(self.speed_kmh)
@@ -363,8 +398,18 @@ class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
     # -- background runs ---------------------------------------------------------------------
     def _ui(self, fn, *args) -> None:
         """Apply a change to the page: directly without a server, else on the session's document
-        (with its lock; callable from any thread or coroutine)."""
+        (with its lock; callable from any thread or coroutine); nothing once the session has ended."""
         if self._doc is None:
             fn(*args)
         else:
-            self._doc.add_next_tick_callback(functools.partial(fn, *args))
+            self._schedule(functools.partial(fn, *args))
+
+    def _schedule(self, callback) -> None:
+        """``callback`` on the session's next tick, unless the session has ended (a closed tab)."""
+        if self._closed:
+            return
+        try:
+            self._doc.add_next_tick_callback(callback)
+        except Exception:
+            if not self._closed:       # the document went away under us only if the session ended
+                raise

@@ -83,12 +83,11 @@ class ExplorerLayout:
             return "localhost"
 
     def view3d(self):
-        import os
-
-        from corrcore_app.viewer3d import viser_host, viser_hub
+        """The session's own 3D view: a viser server of its own (corrcore_app.viewer3d.open_hub)."""
+        from corrcore_app.viewer3d import open_hub, viser_url
         if self._hub is None:
-            self._hub = viser_hub()
-        url = os.environ.get("CORRCORE_VISER_URL") or f"http://{viser_host(self._page_host())}:{self._hub.port}/"
+            self._hub = open_hub()
+        url = viser_url(self._page_host(), self._hub.port)
         frame = pn.pane.HTML(f'<iframe src="{url}" title="3D view" '
                              f'style="width:100%;height:440px;border:0" class="corrcore-viser"></iframe>',
                              sizing_mode="stretch_width", height=450)
@@ -134,7 +133,9 @@ class ExplorerLayout:
         self._doc = pn.state.curdoc
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="corrcore-session")
         if self._doc is not None:
+            from bokeh.events import ConnectionLost
             self._doc.on_session_destroyed(self._session_closed)
+            self._doc.on_event(ConnectionLost, self._connection_lost)
         self._doc_sync_initialise()
         spinner = pn.indicators.LoadingSpinner(value=False, size=20, name="computing", visible=False)
         self.param.watch(lambda e: setattr(spinner, "visible", e.new) or setattr(spinner, "value", e.new), "busy")
@@ -154,11 +155,25 @@ class ExplorerLayout:
         return pn.template.BootstrapTemplate(title="Corrugation Explorer", sidebar=self.sidebar(), main=main,
                                              sidebar_width=330)
 
+    def _connection_lost(self, event) -> None:
+        """The tab closed (its websocket): end the session's work now, not when Bokeh discards the
+        session (15 - 30 s later). The app does not enable Panel's reconnect."""
+        self.end_session()
+
     def _session_closed(self, context) -> None:
-        """The browser tab went away: stop its runs (a wear subprocess ends) and its worker thread."""
-        self.runner.cancel()
-        self.wear_runner.cancel()
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        self.end_session()
+
+    def end_session(self) -> None:
+        """Stop the session's runs (a wear process ends within a poll), its 3D scene and viser server,
+        and its worker thread; no page update after this. Idempotent."""
+        self._closed = True
+        self.runner.close()
+        self.wear_runner.close()
+        if self._hub is not None:
+            from corrcore_app.viewer3d import close_hub
+            close_hub(self._hub)
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
 
     def _doc_sync_initialise(self) -> None:
         """First render: compute synchronously so the page arrives with its plots."""

@@ -4,21 +4,86 @@ A *study* is a generator function ``steps(**params)`` that yields one partial re
 runner calls ``next()`` in a worker thread (``asyncio.to_thread``), so the session's event loop
 keeps serving slider moves between steps, and hands every partial result to ``on_step`` on the
 loop (safe for Bokeh/Panel updates). Cancel takes effect between steps. Finished runs are cached
-by their parameters: asking again replays the cached steps at once.
-
-The wear accumulation of issue 5 is meant to be such a study (one step per simulation of the
-paper's 100 x 1000 scheme); until the coupled simulation exists the app runs the track what-if
-study through the same machinery.
+by their parameters in a :class:`RunCache` (shareable between sessions): asking again replays the
+cached steps at once. The app runs the wear simulation (one step per message of its child process)
+and the track what-if study through this machinery.
 """
 
 from __future__ import annotations
 
 import asyncio
+import copy
+import sys
 import threading
 from collections import OrderedDict
 from typing import Callable, Iterator
 
+import numpy as np
+
 _DONE = object()
+DEFAULT_MAX_ENTRIES = 16
+DEFAULT_MAX_BYTES = 256 * 2**20
+
+
+def estimate_bytes(obj, _depth: int = 0) -> int:
+    """Rough size in bytes of a run's results: numpy ``nbytes`` plus the containers and scalars."""
+    if isinstance(obj, np.ndarray):
+        return int(obj.nbytes) + 112
+    if _depth > 20:
+        return sys.getsizeof(obj)
+    if isinstance(obj, dict):
+        return sys.getsizeof(obj) + sum(estimate_bytes(k, _depth + 1) + estimate_bytes(v, _depth + 1)
+                                        for k, v in obj.items())
+    if isinstance(obj, (list, tuple)):
+        return sys.getsizeof(obj) + sum(estimate_bytes(v, _depth + 1) for v in obj)
+    return sys.getsizeof(obj)
+
+
+class RunCache:
+    """Finished runs by key, thread-safe: at most ``max_entries`` and ``max_bytes`` (estimated with
+    :func:`estimate_bytes`), least recently used first out (a replay counts as a use). Stores and
+    hands out deep copies, so no caller's mutation reaches another caller (or session)."""
+
+    def __init__(self, max_entries: int = DEFAULT_MAX_ENTRIES, max_bytes: int = DEFAULT_MAX_BYTES):
+        self.max_entries, self.max_bytes = int(max_entries), int(max_bytes)
+        self._entries: OrderedDict = OrderedDict()     # key -> (results, size)
+        self._lock = threading.Lock()
+        self.nbytes = 0
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def __contains__(self, key) -> bool:
+        with self._lock:
+            return key in self._entries
+
+    def get(self, key) -> list | None:
+        """A copy of the cached results of ``key`` (refreshing it), or None."""
+        with self._lock:
+            if key not in self._entries:
+                return None
+            self._entries.move_to_end(key)
+            results = self._entries[key][0]
+        return copy.deepcopy(results)
+
+    def put(self, key, results: list) -> None:
+        """Keep a copy of ``results``; evict the least recently used beyond the bounds. A run larger
+        than ``max_bytes`` on its own is not kept."""
+        size = estimate_bytes(results)
+        if size > self.max_bytes:
+            return
+        kept = copy.deepcopy(results)
+        with self._lock:
+            if key in self._entries:
+                self.nbytes -= self._entries.pop(key)[1]
+            self._entries[key] = (kept, size)
+            self.nbytes += size
+            while len(self._entries) > self.max_entries or self.nbytes > self.max_bytes:
+                self.nbytes -= self._entries.popitem(last=False)[1][1]
+
+    def keys(self) -> list:
+        with self._lock:
+            return list(self._entries)
 
 
 class Cancelled(Exception):
@@ -28,14 +93,19 @@ class Cancelled(Exception):
 class StudyRunner:
     """Runs one study at a time for one session; thread-safe cancel; results cached by key."""
 
-    def __init__(self, cache_size: int = 16, cache: OrderedDict | None = None):
+    def __init__(self, cache: RunCache | None = None):
         """``cache``: share one (e.g. process-wide, so sessions reuse each other's finished runs)."""
-        self._cache: OrderedDict = OrderedDict() if cache is None else cache
-        self._cache_size = cache_size
+        self._cache = RunCache() if cache is None else cache
         self._cancel = threading.Event()
+        self._closed = False
         self.running = False
 
     def cancel(self) -> None:
+        self._cancel.set()
+
+    def close(self) -> None:
+        """Cancel the current run and every later one (the session has ended)."""
+        self._closed = True
         self._cancel.set()
 
     def cancelled(self) -> bool:
@@ -43,6 +113,7 @@ class StudyRunner:
         return self._cancel.is_set()
 
     def cached(self, key) -> list | None:
+        """A copy of the cached results of ``key``, or None."""
         return self._cache.get(key)
 
     async def run(self, key, steps: Callable[[], Iterator], total: int,
@@ -50,14 +121,17 @@ class StudyRunner:
         """Run ``steps()`` (a generator of ``total`` partial results) in a worker thread.
 
         ``on_step(done, total, partial)`` is called on the event loop after each step. Returns the
-        list of partial results; raises :class:`Cancelled` if cancelled. A cached key replays."""
+        list of partial results; raises :class:`Cancelled` if cancelled. A cached key replays (a copy
+        of the cached results)."""
         if self.running:
             raise RuntimeError("a run is already in progress")
+        if self._closed:
+            raise Cancelled()
         self.running = True
         self._cancel.clear()
         try:
-            if key in self._cache:
-                results = self._cache[key]
+            results = self._cache.get(key)
+            if results is not None:
                 for i, part in enumerate(results):
                     on_step(i + 1, total, part)
                 return results
@@ -69,9 +143,7 @@ class StudyRunner:
                 close = getattr(iterator, "close", None)
                 if close is not None:   # a generator: release what it holds (e.g. a subprocess)
                     close()
-            self._cache[key] = results
-            while len(self._cache) > self._cache_size:
-                self._cache.popitem(last=False)
+            self._cache.put(key, results)
             return results
         finally:
             self.running = False

@@ -1,11 +1,12 @@
 """Viser 3D view: the wheelset surface deformed by a mode or a travelling wave, animated.
 
-One viser server per process (:func:`viser_hub`), started on first use on the port of
-``$CORRCORE_VISER_PORT`` (default 8097) and the interface ``$CORRCORE_VISER_HOST`` (default
-127.0.0.1, loopback only); viser silently takes the next free port if that one is
-busy, so the iframe URL is built from ``server.get_port()``. ``server.scene`` is shared by every
-browser tab: the 3D view shows what the last session asked for (the Campbell and receptance plots
-are per session).
+One viser server per browser session (:func:`open_hub`, closed with the session by
+:func:`close_hub`), so every tab has its own scene: one user's uploaded solid is never shown in
+another's tab. Servers listen on the interface ``$CORRCORE_VISER_HOST`` (default 127.0.0.1, loopback
+only) from the port ``$CORRCORE_VISER_PORT`` on (default 8097; viser takes the next free port when
+one is busy, so each session's iframe URL is built from its ``server.get_port()``, or from the
+template ``$CORRCORE_VISER_URL`` with ``{port}``). A server costs about 30 ms to start and one thread;
+the animation thread of a scene draws only while a browser is connected to it.
 
 Animation: viser has no loop of its own; a daemon thread assigns the mesh vertices (and the colours
 of a point cloud on the surface: viser meshes have one colour) inside ``server.atomic()`` at up to
@@ -205,6 +206,11 @@ class WheelsetScene:
         while not self._stop.is_set():
             next_t += dt
             changed = self._apply_pending()
+            if not self.server.get_clients():
+                self._wake.wait(0.2)            # nobody looks: keep the state, skip the frames
+                self._wake.clear()
+                next_t = time.perf_counter()
+                continue
             if self.playing and self._spec is not None:
                 self._phase_time += dt
                 self._draw(self._phase_time)
@@ -246,6 +252,11 @@ class WheelsetScene:
             dx = self._marker_offsets[-1]
             self._marker.position = (dx + r * np.sin(phi), y + 0.04, r * np.cos(phi))
 
+    @property
+    def n_vertices(self) -> int:
+        """Vertices of the solid on show (0 before the first geometry)."""
+        return len(self._base)
+
     def frame_rate(self, seconds: float = 2.0) -> float:
         """Frames per second sustained over ``seconds`` (measured, while playing)."""
         n0, t0 = self.frames, time.perf_counter()
@@ -269,8 +280,17 @@ def viser_host(page_host: str) -> str:
     return swap.get(page_host, page_host)
 
 
+def viser_url(page_host: str, port: int) -> str:
+    """The 3D iframe's URL for a session whose viser server has ``port``: ``$CORRCORE_VISER_URL``
+    (its ``{port}`` replaced; for a reverse proxy) or http://<the other loopback name>:<port>/."""
+    template = os.environ.get("CORRCORE_VISER_URL")
+    if template:
+        return template.replace("{port}", str(port))
+    return f"http://{viser_host(page_host)}:{port}/"
+
+
 class ViserHub:
-    """The process-wide viser server and its wheelset scene."""
+    """One viser server and its wheelset scene (one per browser session)."""
 
     def __init__(self, port: int | None = None, host: str | None = None):
         import viser
@@ -281,32 +301,55 @@ class ViserHub:
         self.scene = WheelsetScene(self.server)
         self.geometry_key: str | None = None
         self.host = host
-        shown = "localhost" if host in ("127.0.0.1", "localhost", "::1") else host
-        print(f"Corrugation Explorer: 3D view (viser) at http://{shown}:{self.port} (listening on {host})",
-              flush=True)
 
     def stop(self) -> None:
         self.scene.stop()
         self.server.stop()
 
 
-_hub: ViserHub | None = None
-_hub_lock = threading.Lock()
+_hubs: list[ViserHub] = []
+_hubs_lock = threading.Lock()
+_atexit_registered = False
 
 
-def viser_hub() -> ViserHub:
-    """Start the viser server once per process (thread-safe) and return it."""
-    global _hub
-    with _hub_lock:
-        if _hub is None:
-            _hub = ViserHub()
-            atexit.register(stop_viser_hub)
-        return _hub
+def open_hub() -> ViserHub:
+    """A new viser server with its scene, for one browser session (thread-safe)."""
+    global _atexit_registered
+    hub = ViserHub()
+    with _hubs_lock:
+        if not _atexit_registered:
+            atexit.register(stop_all_hubs)
+            _atexit_registered = True
+        _hubs.append(hub)
+    return hub
 
 
-def stop_viser_hub() -> None:
-    global _hub
-    with _hub_lock:
-        if _hub is not None:
-            _hub.stop()
-            _hub = None
+def close_hub(hub: ViserHub) -> None:
+    """Stop a session's server and animation (idempotent)."""
+    with _hubs_lock:
+        if hub not in _hubs:
+            return
+        _hubs.remove(hub)
+    hub.stop()
+
+
+def open_hubs() -> list[ViserHub]:
+    """The servers of the sessions alive now."""
+    with _hubs_lock:
+        return list(_hubs)
+
+
+def stop_all_hubs() -> None:
+    for hub in open_hubs():
+        close_hub(hub)
+
+
+stop_viser_hub = stop_all_hubs      # the name benchmarks/bench_app.py uses
+
+
+def announce() -> str:
+    """One line for the server log: where the 3D views listen."""
+    port = int(os.environ.get("CORRCORE_VISER_PORT", DEFAULT_PORT))
+    host = os.environ.get("CORRCORE_VISER_HOST", DEFAULT_HOST)
+    return (f"Corrugation Explorer: 3D views (viser), one server per browser session, on {host} "
+            f"from port {port} on")

@@ -1,8 +1,9 @@
 """Start ``panel serve app`` in a subprocess on free ports for a test or a benchmark, and stop it.
 
 The checkout is put first on PYTHONPATH so the server imports this tree's ``corrcore`` and
-``corrcore_app`` whatever is installed. The viser port actually used is read from the server's
-output (viser takes the next free port if the requested one is busy).
+``corrcore_app`` whatever is installed. Every browser session gets its own viser server, from
+``viser_port`` on (viser takes the next free port if one is busy): a page's 3D port is read from its
+iframe (:func:`viser_port_of`).
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ def free_port() -> int:
 
 
 class AppServer:
-    """A running ``panel serve app``: ``url``, ``viser_port``, ``output`` (lines so far)."""
+    """A running ``panel serve app``: ``url``, ``viser_port`` (the first session's 3D port, if free),
+    ``output`` (lines so far)."""
 
     def __init__(self, timeout: float = 90.0, env: dict | None = None):
         self.port, viser = free_port(), free_port()
@@ -50,15 +52,12 @@ class AppServer:
         self.output: list[str] = []
         threading.Thread(target=self._read, daemon=True).start()
         self.url = f"http://127.0.0.1:{self.port}/app"
-        self.viser_port = None
+        self.viser_port = viser
         deadline = time.time() + timeout
         while time.time() < deadline:
             if self.proc.poll() is not None:
                 raise RuntimeError("panel serve exited:\n" + "\n".join(self.output))
-            found = [re.search(r"3D view \(viser\) at http://localhost:(\d+)", ln) for ln in self.output]
-            found = [m for m in found if m]
-            if found:
-                self.viser_port = int(found[-1].group(1))
+            if any("3D views (viser)" in ln for ln in self.output):
                 try:
                     urllib.request.urlopen(f"http://127.0.0.1:{self.port}/", timeout=2)
                     break
@@ -84,6 +83,35 @@ class AppServer:
             except subprocess.TimeoutExpired:
                 os.killpg(self.proc.pid, signal.SIGKILL)
                 self.proc.wait(5)
+
+
+    def children(self, marker: str = "corrcore_app.jobs") -> list[int]:
+        """Process ids of the server's child processes whose command line holds ``marker``."""
+        return child_processes(self.proc.pid, marker)
+
+
+def child_processes(parent: int | None = None, marker: str = "corrcore_app.jobs") -> list[int]:
+    """Process ids of the children of ``parent`` (default: this process) whose command line holds
+    ``marker`` (default: the app's job processes, corrcore_app.jobs)."""
+    parent = os.getpid() if parent is None else parent
+    out = []
+    for entry in pathlib.Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == parent and marker in cmdline:
+            out.append(int(entry.name))
+    return out
+
+
+def viser_port_of(page) -> int:
+    """The port of the 3D iframe of a page (each session has its own viser server)."""
+    src = page.locator("iframe.corrcore-viser").first.get_attribute("src")
+    return int(re.search(r":(\d+)/?$", src).group(1))
 
 
 def browser_missing_reason() -> str | None:

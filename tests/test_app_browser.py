@@ -7,13 +7,14 @@ Without Chromium or Playwright these tests skip, except with CORRCORE_REQUIRE_BR
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import time
 
 import pytest
 
-from _app_server import ARTIFACTS, JS_SET_AND_TIME, AppServer, browser_missing_reason, launch_browser
+from _app_server import ARTIFACTS, JS_SET_AND_TIME, AppServer, browser_missing_reason, launch_browser, viser_port_of
 
 pytestmark = pytest.mark.browser
 
@@ -63,7 +64,7 @@ def test_page_loads_with_no_failed_or_external_request(browser_page):
     assert external == [], f"requests outside this machine: {external}"
     assert log["failed"] == [], f"failed requests: {log['failed']}"
     assert log["errors"] == [], f"console errors: {log['errors']}"
-    assert any(f":{server.viser_port}" in u for u in log["requests"]), "the viser client was not loaded"
+    assert any(f":{viser_port_of(page)}" in u for u in log["requests"]), "the viser client was not loaded"
     n_lines = js(page, "() => Bokeh.documents[0].get_model_by_name('campbell_lines').data.xs.length")
     assert n_lines >= 15
 
@@ -81,7 +82,7 @@ def test_speed_slider_updates_campbell_line_and_receptance(browser_page):
 
 def test_viser_canvas_is_present_and_animating(browser_page):
     page, log, server = browser_page
-    frame = next(f for f in page.frames if f":{server.viser_port}" in f.url)
+    frame = next(f for f in page.frames if f":{viser_port_of(page)}" in f.url)
     frame.wait_for_selector("canvas", timeout=30000)
     canvas = frame.locator("canvas").first
     time.sleep(1.0)
@@ -149,3 +150,25 @@ def test_short_wear_run_shows_progress_and_a_result(browser_page):
     assert js(page, "() => Bokeh.documents[0].get_model_by_name('wear_forces_rigid').data.x.length") > 0
     page.screenshot(path=str(ARTIFACTS / "app-wear.png"), full_page=True)
     print(f"slider during the wear run: receptance {t_receptance:.0f} ms")
+
+
+JS_GEOMETRY = """() => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === 'Geometry');
+                         return [s.value, s.options]; }"""
+JS_LINES = "() => Bokeh.documents[0].get_model_by_name('campbell_lines').data.label.join('|')"
+
+
+def test_an_oversized_upload_shows_the_alert_and_keeps_the_shown_geometry(browser_page, tmp_path):
+    """A 200 x 100 m solid (the 73-byte upload that took the server down): refused with the limit in
+    the alert, the geometry selector still reads the geometry on show, the plots unchanged."""
+    page, log, server = browser_page
+    labels = js(page, JS_LINES)
+    path = tmp_path / "huge.json"
+    path.write_text(json.dumps({"rectangles": [{"y_min": -100, "y_max": 100, "r_min": 0, "r_max": 100}]}))
+    page.locator("input[type=file]").set_input_files(str(path))
+    page.get_by_text(re.compile(r"exceeds the limit")).first.wait_for(state="visible", timeout=20000)
+    time.sleep(0.5)
+    value, options = js(page, JS_GEOMETRY)
+    assert value == "paper" and "uploaded" not in options
+    assert js(page, JS_LINES) == labels
+    page.screenshot(path=str(ARTIFACTS / "app-upload-refused.png"), full_page=True)
+    assert not [ln for ln in server.output if "Traceback" in ln]

@@ -157,7 +157,8 @@ def test_study_runs_in_the_background_with_progress_and_cache(app):
     values = [r["value"] for r in results]
     assert values == sorted(values)
     cached = app.runner.cached((app.track_inputs(), app.study_parameter, (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0)))
-    assert cached is results
+    assert cached is not results and [r["value"] for r in cached] == values
+    assert all(np.array_equal(c["midspan"], r["midspan"]) for c, r in zip(cached, results))
 
 
 def test_runner_cancel_between_steps():
@@ -194,7 +195,8 @@ def test_wear_run_in_the_background(app):
     assert np.mean(app.wear.forces.data["vertical"]) == pytest.approx(100.0, rel=0.05)   # kN per wheel
     assert np.max(app.wear.passage.data["wear"]) > 0
     assert len(app.wear.profiles.data["xs"]) == 1
-    assert app.wear_runner.cached(app.wear_inputs()) is results
+    cached = app.wear_runner.cached(app.wear_inputs())
+    assert [kind for kind, _ in cached] == [kind for kind, _ in results] and cached is not results
     # the verdict a user needs: the roughness component's change and troughs against crests
     text = app._wear_growth.object
     assert "Roughness component at its wavelength: 100.00 ->" in text and "troughs / crests" in text
