@@ -46,15 +46,26 @@ def _pad_condensation(G, z, W):
 
 
 @njit(cache=True, nogil=True)
-def track_hill(omega, speed, M, band, N, length, P, n_max, p, w2, cd, foot, rho, FR, RF, RR, p_start, blocks,
-               block_start, poles, residues, n_par, kp, cp, out):
-    """out[q, i, a, a', :, :] += H_q[m, m'] (5 x 4) at omega[i] for parity q < n_par (0 even, 1 odd),
-    m = a - M, m' = a' - M, |m - m'| <= band (the other blocks stay 0; see corrcore.growth.moving_track).
+def _d(w2, cd, Om, om2):
+    dre = w2 - om2
+    dim = cd * Om
+    den = 1.0 / (dre * dre + dim * dim)
+    return (dre - 1j * dim) * den
 
-    Output rows: (u_n, u_t2, i W u_x, i W u_t2, i W theta_n), W = Omega_n; input columns
-    (f_x, f_n, f_t2, m_n). Per coordinate c: FR = foot conj(rho)^T (3 x 4), RF = rho foot^T (4 x 3),
-    RR = rho conj(rho)^T (4 x 4); residues (n_par, n_pole, 6): sleeper seat receptance entries
-    (00, 11, 22, 01, 02, 12)."""
+
+@njit(cache=True, nogil=True)
+def track_hill(omega, speed, M, band, p_pad, N, length, P, n_max, p, w2, cd, foot, rho, FR, RF, RR, p_start,
+               p_rows, blocks, block_start, poles, residues, n_par, kp, cp, out):
+    """out[q, i, a, a', 0] += sum_n P_n and out[q, i, a, a', 1] += sum_n Omega_n P_n, P_n (4 x 4) the
+    term of eq. (1) of corrcore.growth.moving_track between the base rows (u_x, u_n, u_t2, theta_n)
+    of the output and input coordinates, at omega[i], for parity q < n_par (0 even, 1 odd),
+    m = a - M, m' = a' - M, |m - m'| <= band (other blocks stay 0).
+
+    Per coordinate c: FR = foot conj(rho)^T (3 x 4), RF = rho foot^T (4 x 3), RR = rho conj(rho)^T;
+    p_rows[p + P] = 1 if the coordinates of harmonic p touch the base rows 1, 2 only (torsion),
+    else 0. residues (n_par, n_pole, 6): the sleeper seat receptance entries (00, 11, 22, 01, 02, 12).
+    Coordinates with |p| > p_pad keep their direct (free-rail) term and their share of the block's
+    seat receptance but not the pad term of their own sideband (p_pad >= P: exact)."""
     K = 2 * M + 1
     om_l = 2.0 * np.pi * speed / length
     nw = omega.size
@@ -66,35 +77,28 @@ def track_hill(omega, speed, M, band, N, length, P, n_max, p, w2, cd, foot, rho,
     Dd = np.zeros((K, 4, 4), np.complex128)
     WX = np.zeros((K, 3, 4), np.complex128)
     has = np.zeros(K, np.bool_)
+    pad = np.zeros(K, np.bool_)
+    lo = np.zeros(K, np.int64)
+    hi = np.zeros(K, np.int64)
     Gr = np.empty(6, np.complex128)
     for i in range(nw):
         for n in range(-n_max, n_max + 1):
             anyc = False
+            anyp = False
             for a in range(K):
                 pa = (a - M) * N - n
                 has[a] = pa >= -P and pa <= P and p_start[pa + P + 1] > p_start[pa + P]
+                pad[a] = has[a] and pa >= -p_pad and pa <= p_pad
                 anyc = anyc or has[a]
+                anyp = anyp or pad[a]
+                if has[a]:
+                    lo[a] = 1 if p_rows[pa + P] == 1 else 0
+                    hi[a] = 3 if p_rows[pa + P] == 1 else 4
             if not anyc:
                 continue
             Om = omega[i] + n * om_l
             iOm = 1j * Om
             om2 = Om * Om
-            b = (-n) % N
-            for s in range(6):
-                Gr[s] = 0.0
-            for q in range(block_start[b], block_start[b + 1]):
-                c = blocks[q]
-                dre = w2[c] - om2
-                dim = cd[c] * Om
-                den = 1.0 / (dre * dre + dim * dim)
-                d = (dre - 1j * dim) * den
-                f0, f1, f2 = foot[c, 0], foot[c, 1], foot[c, 2]
-                Gr[0] += f0 * f0 * d
-                Gr[1] += f1 * f1 * d
-                Gr[2] += f2 * f2 * d
-                Gr[3] += f0 * f1 * d
-                Gr[4] += f0 * f2 * d
-                Gr[5] += f1 * f2 * d
             # rail-coordinate parts of the sidebands (shared by both parities)
             for a in range(K):
                 if not has[a]:
@@ -108,18 +112,38 @@ def track_hill(omega, speed, M, band, N, length, P, n_max, p, w2, cd, foot, rho,
                     for t in range(4):
                         Dd[a, s, t] = 0.0
                 for c in range(p_start[pa + P], p_start[pa + P + 1]):
-                    dre = w2[c] - om2
-                    dim = cd[c] * Om
-                    den = 1.0 / (dre * dre + dim * dim)
-                    d = (dre - 1j * dim) * den
-                    for s in range(3):
-                        if foot[c, s] != 0.0:
-                            for t in range(4):
-                                X[a, s, t] += FR[c, s, t] * d
-                                Y[a, t, s] += RF[c, t, s] * d
-                    for s in range(4):
-                        for t in range(4):
+                    d = _d(w2[c], cd[c], Om, om2)
+                    if pad[a]:
+                        for s in range(3):
+                            if foot[c, s] != 0.0:
+                                for t in range(lo[a], hi[a]):
+                                    X[a, s, t] += FR[c, s, t] * d
+                                    Y[a, t, s] += RF[c, t, s] * d
+                    for s in range(lo[a], hi[a]):
+                        for t in range(lo[a], hi[a]):
                             Dd[a, s, t] += RR[c, s, t] * d
+            if not anyp:        # free-rail terms only
+                for a in range(K):
+                    if has[a]:
+                        for s in range(lo[a], hi[a]):
+                            for t in range(lo[a], hi[a]):
+                                for par in range(n_par):
+                                    out[par, i, a, a, 0, s, t] += Dd[a, s, t]
+                                    out[par, i, a, a, 1, s, t] += Om * Dd[a, s, t]
+                continue
+            b = (-n) % N
+            for s in range(6):
+                Gr[s] = 0.0
+            for q in range(block_start[b], block_start[b + 1]):
+                c = blocks[q]
+                d = _d(w2[c], cd[c], Om, om2)
+                f0, f1, f2 = foot[c, 0], foot[c, 1], foot[c, 2]
+                Gr[0] += f0 * f0 * d
+                Gr[1] += f1 * f1 * d
+                Gr[2] += f2 * f2 * d
+                Gr[3] += f0 * f1 * d
+                Gr[4] += f0 * f2 * d
+                Gr[5] += f1 * f2 * d
             for s in range(3):
                 z[s] = kp[s] + iOm * cp[s]
             for par in range(n_par):
@@ -131,33 +155,24 @@ def track_hill(omega, speed, M, band, N, length, P, n_max, p, w2, cd, foot, rho,
                         G[s] += residues[par, r, s] * g
                 _pad_condensation(G, z, W)
                 for a in range(K):
-                    if not has[a]:
-                        continue
-                    for s in range(3):
-                        for t in range(4):
-                            WX[a, s, t] = W[s, 0] * X[a, 0, t] + W[s, 1] * X[a, 1, t] + W[s, 2] * X[a, 2, t]
+                    if pad[a]:
+                        for s in range(3):
+                            for t in range(lo[a], hi[a]):
+                                WX[a, s, t] = W[s, 0] * X[a, 0, t] + W[s, 1] * X[a, 1, t] + W[s, 2] * X[a, 2, t]
                 for a in range(K):
                     if not has[a]:
                         continue
                     for a2 in range(max(0, a - band), min(K, a + band + 1)):
                         if not has[a2]:
                             continue
-                        for t in range(4):
-                            w0 = WX[a2, 0, t]
-                            w1 = WX[a2, 1, t]
-                            w2_ = WX[a2, 2, t]
-                            p0 = -(Y[a, 0, 0] * w0 + Y[a, 0, 1] * w1 + Y[a, 0, 2] * w2_)
-                            p1 = -(Y[a, 1, 0] * w0 + Y[a, 1, 1] * w1 + Y[a, 1, 2] * w2_)
-                            p2 = -(Y[a, 2, 0] * w0 + Y[a, 2, 1] * w1 + Y[a, 2, 2] * w2_)
-                            p3 = -(Y[a, 3, 0] * w0 + Y[a, 3, 1] * w1 + Y[a, 3, 2] * w2_)
-                            if a == a2:
-                                p0 += Dd[a, 0, t]
-                                p1 += Dd[a, 1, t]
-                                p2 += Dd[a, 2, t]
-                                p3 += Dd[a, 3, t]
-                            out[par, i, a, a2, 0, t] += p1
-                            out[par, i, a, a2, 1, t] += p2
-                            out[par, i, a, a2, 2, t] += iOm * p0
-                            out[par, i, a, a2, 3, t] += iOm * p2
-                            out[par, i, a, a2, 4, t] += iOm * p3
+                        both = pad[a] and pad[a2]
+                        if not both and a != a2:
+                            continue
+                        for r in range(lo[a], hi[a]):
+                            for t in range(lo[a2], hi[a2]):
+                                acc = Dd[a, r, t] if a == a2 else 0j
+                                if both:
+                                    acc -= Y[a, r, 0] * WX[a2, 0, t] + Y[a, r, 1] * WX[a2, 1, t] + Y[a, r, 2] * WX[a2, 2, t]
+                                out[par, i, a, a2, 0, r, t] += acc
+                                out[par, i, a, a2, 1, r, t] += Om * acc
     return out

@@ -46,6 +46,16 @@ DEFAULT_BAND = 1
 """Track blocks H[m, m'] computed for |m - m'| <= band; the others (two sleeper-passing orders
 apart) change the map by < 2 % with M = 2 (docs/growth.md) and cost half the time."""
 MAX_SIDEBANDS = 4
+MIN_BAYS = 8
+MAX_BAYS = 200
+SHORT_RING = 16
+DEFAULT_BAYS = 44
+"""Ring of the map when no number of bays is given: its growth map is within 2 % of the largest
+|growth| of the 88-bay ring's (docs/growth.md, tests/test_growth_convergence.py)."""
+PAD_WAVENUMBER = 25.0
+"""Rail harmonics of wavenumber above this (rad/m; only torsion, above about 3 kHz) keep their
+free-rail (direct) term in their own sideband but not its pad correction; it changes the growth map
+by < 0.1 % of its largest value (docs/growth.md) and saves about a third of the time."""
 
 
 @dataclass
@@ -83,12 +93,22 @@ class GrowthModel:
         self.wheelset_model = wheelset_model or load_model("paper")
         self.track = track or build_track(table1(int(n_bays), rail_max_frequency_hz=params.rail_max_frequency_hz,
                                                  friction_coefficient=params.friction))
-        self.system = s = assemble(self.wheelset_model, self.track, params)
-        self.moving_track = build_moving_track(s)
+        if not MIN_BAYS <= self.track.n_bays <= MAX_BAYS:
+            raise InputError(f"n_bays = {self.track.n_bays} is outside the valid range [{MIN_BAYS}, {MAX_BAYS}]")
+        self.p_pad = int(PAD_WAVENUMBER * float(self.track.length) / (2 * np.pi))
+        # the coupled run's wheelset arrays, contact frames and contact law: assemble on a short ring of
+        # the same track (they do not depend on its length; the dense track matrices of a long ring are
+        # not needed here); the track's own modes, pads and residual enter below
+        short = self.track if self.track.n_bays <= SHORT_RING else build_track(
+            self.track.params.replace(n_bays=MIN_BAYS))
+        self.system = s = assemble(self.wheelset_model, short, params)
+        self.res_nn = np.array([float(np.array([fr.ny, fr.nz]) @ self.track.residual_flexibility(fr.e, fr.e)
+                                      @ np.array([fr.ny, fr.nz])) for fr in s.frames])
+        self.moving_track = build_moving_track(self.track, s.frames, s.rail.h_head, s.rail.h_c)
         self.wheel = WheelsetReceptance(s, wheelset_matrices(self.wheelset_model, params).system)
-        state = static_equilibrium(s, RailProfile(float(self.track.length), np.zeros((2, 8))))
+        state = static_equilibrium(s, RailProfile(float(short.length), np.zeros((2, 8))))
         self.q_static = np.asarray(state[0], float)     # (qw, qt, N, ...): indexed, not unpacked
-        self.N0 = np.asarray(state[2], float)
+        self.N0 = np.asarray(state[2], float)           # statically determinate: any ring length
         self.delta0 = np.array([s.contact.law.penetration(n) for n in self.N0])
         self.y_nodes = np.linspace(-params.wear_half_width, params.wear_half_width, params.wear_ny)
         self._fields = s.contact.allocate()
@@ -170,7 +190,7 @@ class GrowthModel:
         om_s = 2 * np.pi * speed / self.moving_track.spacing
         modes = self.wheel.modes(speed, self.symmetric)
         nc = 1 if self.symmetric else 2
-        hq = hill(self.moving_track, speed, w, M, nc, self.band)
+        hq = hill(self.moving_track, speed, w, M, nc, self.band, self.p_pad)
         if self.symmetric:   # even motions: contact 1 is the mirror image of contact 0
             H = hq[0][:, :, :, None, :, None, :]
         else:
@@ -183,7 +203,7 @@ class GrowthModel:
         Rs = []
         for c in range(nc):
             E, e_z = self.kinematics(speed, c)
-            R = np.diag([1.0 / (1.0 + s.res_nn[c] * lin[c].k_hertz), 1.0, 1.0, 1.0])
+            R = np.diag([1.0 / (1.0 + self.res_nn[c] * lin[c].k_hertz), 1.0, 1.0, 1.0])
             Rs.append((R, E, e_z))
             Q[c] = lin[c].J @ R @ E
             ez[c] = lin[c].J @ R @ e_z
@@ -242,8 +262,44 @@ class GrowthModel:
 
     def describe(self) -> dict:
         p = self.params
-        return {"track": "ring", "n_bays": self.n_bays, "cyclic_length_m": float(self.track.length),
-                "sidebands": self.sidebands, "sideband_band": self.band, "wheelset_model": p.wheelset_model,
+        return {"track": "ring", "track_description": f"the ring of {self.n_bays} sleeper bays",
+                "n_bays": self.n_bays, "cyclic_length_m": float(self.track.length),
+                "sidebands": self.sidebands, "sideband_band": self.band, "pad_harmonic_limit": self.p_pad, "wheelset_model": p.wheelset_model,
                 "stress_stiffening": bool(p.stress_stiffening), "mirror_symmetric": self.symmetric,
                 "wheelset_damping_ratio": p.wheelset_damping_ratio, "conicity": p.conicity,
                 "rail_max_frequency_hz": p.rail_max_frequency_hz}
+
+
+def growth_map(speeds, wavelengths, params=None, track_params=None, bays=None, wheelset_model=None,
+               sidebands: int = DEFAULT_SIDEBANDS, check_points: tuple = (3, 7)):
+    """GrowthResult over ``speeds`` (m/s) x ``wavelengths`` (m) on the ring of ``bays`` bays of
+    ``track_params`` (TrackParameters; default Table 1). Without ``bays``: the ring of DEFAULT_BAYS
+    bays, and its convergence is checked against the ring of twice as many bays at ``check_points``
+    (speeds, wavelengths) spread over the map: info['convergence'] gives the largest change over the
+    largest |growth| of those points."""
+    from corrcore.track import TrackParameters, build_track
+    tp = track_params or TrackParameters()
+    default = bays is None
+    n = DEFAULT_BAYS if default else int(bays)
+    model = GrowthModel(params, track=build_track(tp.replace(n_bays=n)), wheelset_model=wheelset_model,
+                        sidebands=sidebands)
+    result = model.map(speeds, wavelengths)
+    info = dict(result.info)
+    if default:
+        info["track_description"] = (f"the ring of {n} sleeper bays (long enough to be converged: the default "
+                                     "without --bays)")
+        info["default_ring"] = True
+        v = np.asarray(speeds, float)
+        lam = np.asarray(wavelengths, float)
+        iv = np.unique(np.linspace(0, v.size - 1, min(check_points[0], v.size)).round().astype(int))
+        il = np.unique(np.linspace(0, lam.size - 1, min(check_points[1], lam.size)).round().astype(int))
+        ref = GrowthModel(model.params, track=build_track(tp.replace(n_bays=2 * n)), wheelset_model=wheelset_model,
+                          sidebands=sidebands)
+        chk = ref.map(v[iv], lam[il], reference_speed=info["reference_speed_m_s"]).growth_rate_per_passage
+        mine = result.growth_rate_per_passage[np.ix_(iv, il)]
+        scale = max(float(np.abs(chk).max()), 1e-300)
+        info["convergence"] = {"reference_bays": 2 * n, "points": int(chk.size),
+                               "max_change_over_max": float(np.abs(mine - chk).max() / scale)}
+    else:
+        info["default_ring"] = False
+    return result.replace(info=info)

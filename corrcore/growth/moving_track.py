@@ -57,7 +57,8 @@ class MovingTrack:
     Rail coordinates (one rail, complex), sorted by p: p (nc,), w2 = w_c^2, cd = 2 zeta_c w_c,
     foot (nc, 3) = sqrt(N) x the seat rows (vertical, lateral at the foot, twist), rho (nc, 4) the
     contact base rows (u_x, u_n, u_t2, theta_n) of rail 0; p_start (2 P + 2,) first coordinate of each
-    p + P; blocks: coordinate indices sorted by Bloch block b = p mod N, block_start (N + 1,).
+    p + P; p_rows (2 P + 1,) 1 where harmonic p has torsion coordinates only (they touch the base rows
+    u_n, u_t2 only); blocks: coordinate indices sorted by Bloch block b = p mod N, block_start (N + 1,).
     Sleeper seat receptance per parity q: G_s(W) = sum_r residues[q, r] / (i W - poles[q, r]), the six
     entries (00, 11, 22, 01, 02, 12) of the symmetric 3 x 3. kp, cp: pad stiffness and damping
     (vertical, lateral, rotational). FR, RF, RR: per coordinate foot conj(rho)^T, rho foot^T,
@@ -73,6 +74,7 @@ class MovingTrack:
     foot: np.ndarray
     rho: np.ndarray
     p_start: np.ndarray
+    p_rows: np.ndarray
     blocks: np.ndarray
     block_start: np.ndarray
     poles: np.ndarray
@@ -186,12 +188,11 @@ def check_mirror_symmetry(track, frames) -> None:
             raise InputError("the sleeper's ballast couples its even and odd modes")
 
 
-def build_moving_track(system) -> MovingTrack:
-    """The arrays of (1)-(2) for the track and contact frames of a CoupledSystem."""
-    track = system.track
-    check_mirror_symmetry(track, system.frames)
-    rail = system.rail
-    coords = _complex_rail_coordinates(track, system.frames[0], rail.h_head, rail.h_c)
+def build_moving_track(track, frames, h_head: float, h_c: float) -> MovingTrack:
+    """The arrays of (1)-(2) for a TrackModel and the contact frames of the coupled run; h_head, h_c:
+    running surface above the shear centre and above the neutral axis, m (the coupled run's rail rows)."""
+    check_mirror_symmetry(track, frames)
+    coords = _complex_rail_coordinates(track, frames[0], h_head, h_c)
     coords.sort(key=lambda c: c[0])
     p = np.array([c[0] for c in coords], np.int64)
     P = int(np.abs(p).max())
@@ -203,9 +204,11 @@ def build_moving_track(system) -> MovingTrack:
     poles, residues = _pack_sleeper([_sleeper_poles(track.sleeper, s) for s in (1.0, -1.0)])
     foot = np.ascontiguousarray([c[3] for c in coords])
     rho = np.ascontiguousarray([c[4] for c in coords])
+    nonzero = np.abs(rho) > 0
+    p_rows = np.array([int(not nonzero[p == q][:, [0, 3]].any()) for q in range(-P, P + 1)], np.int64)
     return MovingTrack(N, float(track.length), float(track.spacing), P, p,
                        np.array([c[1] for c in coords]), np.array([c[2] for c in coords]), foot, rho,
-                       p_start, order, block_start, poles, residues, np.asarray(kp, float), np.asarray(cp, float),
+                       p_start, p_rows, order, block_start, poles, residues, np.asarray(kp, float), np.asarray(cp, float),
                        np.ascontiguousarray(foot[:, :, None] * rho.conj()[:, None, :]),
                        np.ascontiguousarray(rho[:, :, None] * foot[:, None, :]),
                        np.ascontiguousarray(rho[:, :, None] * rho.conj()[:, None, :]))
@@ -226,18 +229,25 @@ def _pack_sleeper(parts):
     return poles, res
 
 
-def hill(mt: MovingTrack, speed: float, omega, sidebands: int, parities: int = 2, band: int | None = None):
+def hill(mt: MovingTrack, speed: float, omega, sidebands: int, parities: int = 2, band: int | None = None,
+         p_pad: int | None = None):
     """H_q[i, m + M, m' + M] (5 x 4) of (1) for the parities q < ``parities`` (0 even, 1 odd) at
     ``speed`` (m/s) and the roughness frequencies ``omega`` (rad/s): (parities, n_w, 2M+1, 2M+1, 5, 4).
-    ``band``: only the blocks |m - m'| <= band are computed (None: all)."""
+    ``band``: only the blocks |m - m'| <= band are computed (None: all). ``p_pad``: ring harmonics
+    above it keep only their free-rail term in their own sideband (None: all, exact)."""
     from corrcore.growth._kernels import track_hill
     omega = np.ascontiguousarray(np.atleast_1d(omega), float)
     K = 2 * sidebands + 1
-    out = np.zeros((parities, omega.size, K, K, N_OUT, N_IN), complex)
+    acc = np.zeros((parities, omega.size, K, K, 2, 4, 4), complex)
     band = 2 * sidebands if band is None else int(band)
-    track_hill(omega, float(speed), int(sidebands), band, mt.n_bays, mt.length, mt.p_max, mt.n_range(sidebands),
-               mt.p, mt.w2, mt.cd, mt.foot, mt.rho, mt.FR, mt.RF, mt.RR, mt.p_start, mt.blocks, mt.block_start,
-               mt.poles, mt.residues, int(parities), mt.kp, mt.cp, out)
+    p_pad = mt.p_max if p_pad is None else int(p_pad)
+    track_hill(omega, float(speed), int(sidebands), band, p_pad, mt.n_bays, mt.length, mt.p_max,
+               mt.n_range(sidebands), mt.p, mt.w2, mt.cd, mt.foot, mt.rho, mt.FR, mt.RF, mt.RR, mt.p_start,
+               mt.p_rows, mt.blocks, mt.block_start, mt.poles, mt.residues, int(parities), mt.kp, mt.cp, acc)
+    out = np.empty((parities, omega.size, K, K, N_OUT, N_IN), complex)
+    D, V = acc[..., 0, :, :], 1j * acc[..., 1, :, :]
+    out[..., 0, :], out[..., 1, :], out[..., 2, :] = D[..., 1, :], D[..., 2, :], V[..., 0, :]
+    out[..., 3, :], out[..., 4, :] = V[..., 2, :], V[..., 3, :]
     return out
 
 
