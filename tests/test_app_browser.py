@@ -13,7 +13,6 @@ import re
 import time
 
 import pytest
-
 from _app_server import ARTIFACTS, JS_SET_AND_TIME, AppServer, browser_missing_reason, launch_browser, viser_port_of
 
 pytestmark = pytest.mark.browser

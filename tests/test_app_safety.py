@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 import pytest
-
 from _app_server import child_processes
+
 from corrcore.errors import InputError
 from corrcore_app import compute as C
 from corrcore_app.runner import RunCache, StudyRunner, estimate_bytes

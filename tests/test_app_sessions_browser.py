@@ -14,7 +14,6 @@ import os
 import time
 
 import pytest
-
 from _app_server import ARTIFACTS, browser_missing_reason, child_processes, free_port, launch_browser, viser_port_of
 
 pytestmark = pytest.mark.browser
