@@ -1,4 +1,4 @@
-"""Track model benchmarks (issue 3): receptance at 2000 frequencies, model build, one time step."""
+"""Track model benchmarks: receptance at 2000 frequencies, model build, one time step."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
-"""Hostile inputs (issue 9): each is refused up front with one line that names the parameter.
+"""Hostile inputs: each is refused up front with one line that names the parameter.
 
-One table per class of the issue, for the command line (``corrcore.cli.main`` in-process: every
+One table per class of input, for the command line (``corrcore.cli.main`` in-process: every
 case is refused before any model is built, so none needs a subprocess) and for the Python API.
 Every refusal must also be fast: the limits are checked before the work (docs/limits.md).
 """

@@ -12,7 +12,7 @@ from corrcore.track import Ballast, RailPad, Sleeper, TrackParameters, table1
 
 
 def test_table1_values():
-    # source: paper Table 1 (PAPER_NOTES section 5); exact equality, the preset stores them verbatim
+    # source: paper Table 1 (paper Table 1); exact equality, the preset stores them verbatim
     p = table1()
     r = p.rail
     assert (r.density, r.youngs_modulus, r.shear_modulus, r.area) == (7850, 2.1e11, 0.81e11, 7.69e-3)

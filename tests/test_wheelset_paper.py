@@ -17,13 +17,13 @@ def targets(paper_model):
 
 @pytest.mark.parametrize("mode", list(TABLE3_HZ))
 def test_table3_frequency_within_2_percent(targets, mode):
-    assert targets[mode] == pytest.approx(TABLE3_HZ[mode], rel=0.02)   # issue 2: within 2 %
+    assert targets[mode] == pytest.approx(TABLE3_HZ[mode], rel=0.02)   # calibration target: within 2 %
 
 
 @pytest.mark.parametrize("key", list(CROSSINGS))
 def test_crossings_within_10_kmh_and_1p5_percent(targets, key):
     v, f = CROSSINGS[key]
-    assert abs(targets[key][0] - v) <= 10.0            # issue 2: within 10 km/h
+    assert abs(targets[key][0] - v) <= 10.0            # calibration target: within 10 km/h
     assert targets[key][1] == pytest.approx(f, rel=0.015)  # and 1.5 % in frequency
 
 

@@ -19,7 +19,7 @@ def _state(system, spin, form):
 def test_matrix_symmetries(paper_model):
     s = paper_model.system()
     scale = np.max(np.abs(s.G))
-    assert np.max(np.abs(s.G + s.G.T)) <= 1e-12 * scale      # Gt antisymmetric (PAPER_NOTES 4)
+    assert np.max(np.abs(s.G + s.G.T)) <= 1e-12 * scale      # Gt antisymmetric (docs/theory.md, section 4)
     assert np.max(np.abs(s.J + s.J.T)) <= 1e-12 * scale      # Jt antisymmetric
     assert np.max(np.abs(s.C - s.C.T)) <= 1e-12 * np.max(np.abs(s.C))   # Ct symmetric
     assert np.max(np.abs(s.E - s.E.T)) <= 1e-12
@@ -68,7 +68,7 @@ def test_G_and_J_against_direct_volume_quadrature(disc_model):
 
 @pytest.mark.parametrize("spin", [40.0, 110.0])
 def test_eulerian_equals_lagrangian_shifted_by_n_omega(paper_model, spin):
-    # Fixed-frame frequencies = rotating-frame ones +- n Omega (PAPER_NOTES 4), to solver precision.
+    # Fixed-frame frequencies = rotating-frame ones +- n Omega (docs/theory.md, section 4), to solver precision.
     s = paper_model.system(damping_ratio=0.0)
     for b, (i, j) in enumerate(s.blocks):
         n, _ = block_kind(s, b)
@@ -86,7 +86,7 @@ def test_eulerian_equals_lagrangian_shifted_by_n_omega(paper_model, spin):
 
 def test_thin_disc_out_of_plane_modes_split_by_two_n_omega(disc_model):
     # Pure out-of-plane fields: Jt vanishes on them, so forward - backward = 2 n Omega in the
-    # fixed frame (PAPER_NOTES 4). Tolerance 0.5 %: the n = 2 mode has a small in-plane part.
+    # fixed frame (docs/theory.md, section 4). Tolerance 0.5 %: the n = 2 mode has a small in-plane part.
     spin = 30.0
     c = campbell(disc_model, [0.0, spin])
     fwd = next(b for b in c.branches if b.harmonic == 2 and b.direction == "forward" and not b.rigid)
@@ -133,7 +133,7 @@ def test_nutation_and_no_instability_with_stress_stiffening(which, request):
 
 
 def test_paper_form_gives_the_false_tilt_instability(shaft_model):
-    # Without the prestress, spin softening destabilises the free shaft's tilt (PAPER_NOTES 4):
+    # Without the prestress, spin softening destabilises the free shaft's tilt (docs/theory.md, section 4):
     # a root with growth rate ~0.09 Omega appears. It is the reason the stiffened form is the default.
     c = campbell(shaft_model, [0.0, 100.0], stress_stiffening=False)
     growth = max(b.growth_rate[-1] for b in c.branches if b.rigid)

@@ -41,7 +41,7 @@ def test_forward_and_backward_waves_run_in_opposite_directions(disc_model):
         speeds[direction] = np.angle(z1 / z0) / 2 / dt   # crest angular speed, rad/s
     assert speeds["forward"] > 0 > speeds["backward"]    # with and against the spin
     # crest speeds are omega_F / n and -omega_B / n; the fixed-frame frequencies omega_F and
-    # omega_B differ by 2 n Omega (thin disc, PAPER_NOTES 4): within 1 %
+    # omega_B differ by 2 n Omega (thin disc, docs/theory.md section 4): within 1 %
     assert 2 * (speeds["forward"] + speeds["backward"]) == pytest.approx(4 * spin, rel=1e-2)
 
 

@@ -12,7 +12,7 @@ Generalised coordinates q (all substructure modes are mass-normalised, so the ma
 Within each rail motion the modes are sorted by frequency (see ``TrackModel.rail_modes``); the
 sleeper's vertical modes start with the two rigid ones (bounce, roll), then the flexible ones.
 
-Equations of motion (substructuring of paper section 2, PAPER_NOTES section 1):
+Equations of motion (substructuring of paper section 2, docs/theory.md, section 1):
 
     q'' + C q' + K q = Q,      K = diag(omega^2) + K_pad + K_ballast,   C likewise,
 

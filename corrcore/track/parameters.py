@@ -1,6 +1,6 @@
 """Track parameters: frozen dataclasses in SI units, the paper's Table 1 preset, JSON I/O.
 
-Values marked "Table 1" are those of Vila, Fayos & Baeza (VSD 2011), Table 1 (PAPER_NOTES section 5).
+Values marked "Table 1" are those of Vila, Fayos & Baeza (VSD 2011), Table 1.
 Every other value is not given by the paper; its source or derivation is written next to it.
 Values that are our own engineering choice (no exact published number for this track) say so.
 
@@ -211,7 +211,7 @@ class Ballast:
 
 @dataclass(frozen=True)
 class TrackParameters:
-    """The whole cyclic track (PAPER_NOTES sections 1 and 5).
+    """The whole cyclic track (docs/theory.md, section 5; paper Table 1).
 
     n_bays                   -    11: number of sleeper bays in the cyclic length L = n_bays * spacing
         (11 makes the 0.11 m roughness periodic, 13 the 0.156 m one; paper section 4).
@@ -249,7 +249,7 @@ class TrackParameters:
 
     @property
     def cyclic_length(self) -> float:
-        """L = n_bays * sleeper spacing, m (PAPER_NOTES section 1)."""
+        """L = n_bays * sleeper spacing, m (docs/theory.md, section 1)."""
         return self.n_bays * self.sleeper.spacing
 
     # ---- variants and I/O -------------------------------------------------------------------

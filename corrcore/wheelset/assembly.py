@@ -1,7 +1,7 @@
 """Sparse assembly of the harmonic FE matrices and the axis conditions.
 
 DOF numbering of the full system: node-major, 3 DOFs per node (U_r, U_phi, U_y), so DOF
-3 * node + component. The axis conditions on r = 0 (PAPER_NOTES section 4) are imposed by a sparse
+3 * node + component. The axis conditions on r = 0 (docs/theory.md, section 4) are imposed by a sparse
 transformation u_full = T u_reduced:
 
     n = 0:  U_r = U_phi = 0;     n = 1:  U_y = 0 and U_phi = -U_r;     n >= 2:  U_r = U_phi = U_y = 0.

@@ -1,6 +1,6 @@
 """Fourier-harmonic axisymmetric Q9 elements (solid of revolution, harmonic n).
 
-A c-family displacement of harmonic n (PAPER_NOTES section 4), in cylindrical components about the
+A c-family displacement of harmonic n (docs/theory.md, section 4), in cylindrical components about the
 spin axis y:
 
     u_r = U_r(r, y) cos(n phi),   u_phi = U_phi(r, y) sin(n phi),   u_y = U_y(r, y) cos(n phi)

@@ -1,6 +1,6 @@
 """Constant modal matrices of the rotating solid of revolution, one harmonic block at a time.
 
-Implements the cylindrical-harmonic forms of PAPER_NOTES section 4 for the paper's
+Implements the cylindrical-harmonic forms of docs/theory.md, section 4 for the paper's
     Jt = int rho Phi^T J Phi dV                          (paper eq. 5)
     Et = int rho Phi^T E Phi dV                          (paper eq. 8)
     Lt = int rho Phi^T E u dV                            (paper eq. 11)

@@ -192,7 +192,7 @@ class RotatingModel:
         """Mode vectors at spatial points: (n_points, 3, N) Cartesian (x, y, z) per unit coordinate.
 
         Point in cylindrical coordinates (r, y, phi): x = r sin(phi), z = r cos(phi); the bottom of
-        a wheel (contact point) is phi = pi. Implements the c/s forms of PAPER_NOTES section 4.
+        a wheel (contact point) is phi = pi. Implements the c/s forms of docs/theory.md, section 4.
         """
         r = np.atleast_1d(np.asarray(r, float))
         y = np.atleast_1d(np.asarray(y, float))

@@ -6,7 +6,7 @@ stiffness of that field, per harmonic (:func:`corrcore.wheelset.elements.geometr
 projected on the free modes, is Kt_sigma: the stiffness of the rotating model becomes
 Kt + Omega^2 (Ct + Kt_sigma) (Eulerian) or Kt + Omega^2 (Kt_sigma - Et) (Lagrangian).
 It is the same for the c and s families of a harmonic, so it commutes with the Eulerian
-transformation B(t) and keeps the Eulerian/Lagrangian equivalence (PAPER_NOTES section 4).
+transformation B(t) and keeps the Eulerian/Lagrangian equivalence (docs/theory.md, section 4).
 """
 
 from __future__ import annotations
