@@ -7,6 +7,13 @@ import os
 import pytest
 
 
+def pytest_collection_modifyitems(config, items):
+    """Browser tests are slow tests too (``-m "not slow"`` gives the quick tier)."""
+    for item in items:
+        if item.get_closest_marker("browser"):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(scope="session", autouse=True)
 def _isolated_cache(tmp_path_factory):
     """Build models afresh in a session folder: a stale developer cache must not hide a change."""

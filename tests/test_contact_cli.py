@@ -48,9 +48,11 @@ def test_options_change_the_answer(capsys):
     assert -json.loads(out)["Fx_N"] == pytest.approx(0.2 * 1e5, rel=5e-3)   # saturation mu N (0.2 % grid)
 
 
-def test_text_output(capsys):
+def test_text_output_matches_the_json_answer(capsys):
+    """What a user reads without --json carries the same numbers as the JSON answer (exactly)."""
     code, out, _ = run_cli(capsys, "--normal-force", "5e4")
-    assert code == 0 and "a_m" in out
+    _, js, _ = run_cli(capsys, "--normal-force", "5e4", "--json")
+    assert code == 0 and json.loads(out) == json.loads(js) and json.loads(js)["a_m"] > 0
 
 
 @pytest.mark.parametrize("argv, words", [

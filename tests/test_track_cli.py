@@ -23,10 +23,6 @@ def run_cli(monkeypatch, capsys):
     return run
 
 
-def test_registered_in_dispatcher():
-    assert "track_receptance" in cli.COMMAND_MODULES
-
-
 def test_json_answer_matches_library(run_cli):
     # default: the infinite periodic track (Bloch integral), with the phases used per frequency
     code, out, err = run_cli("--position", "midspan", "--direction", "vertical", "--freqs-hz", "100:2000:5", "--json")

@@ -76,10 +76,14 @@ def test_eulerian_equals_lagrangian_shifted_by_n_omega(paper_model, spin):
         eul = np.sort(np.linalg.eigvals(_state(sub, spin, "eulerian")).imag)
         lag = np.linalg.eigvals(_state(sub, spin, "lagrangian")).imag
         shifted = np.sort(np.concatenate([lag + n * spin, lag - n * spin])) if n else np.sort(lag)
-        if n:  # each Lagrangian root appears once in the fixed frame, shifted by +n or -n Omega
-            eul_set = np.sort(np.abs(eul))
-            ok = [np.min(np.abs(shifted - e)) < 1e-6 * max(1.0, abs(e)) for e in eul]
-            assert all(ok), f"harmonic {n}"
+        if n:  # each Lagrangian root appears exactly once in the fixed frame, shifted by +n or -n Omega:
+            # a one-to-one matching (both directions), each pair within solver precision
+            from scipy.optimize import linear_sum_assignment
+            cost = np.minimum(np.abs(eul[:, None] - (lag[None, :] + n * spin)),
+                              np.abs(eul[:, None] - (lag[None, :] - n * spin)))
+            rows, cols = linear_sum_assignment(cost)
+            assert len(rows) == len(eul) == len(lag), f"harmonic {n}"
+            assert np.max(cost[rows, cols]) < 1e-6 * max(1.0, np.max(np.abs(eul))), f"harmonic {n}"
         else:
             np.testing.assert_allclose(eul, shifted, atol=1e-6 * np.max(np.abs(eul)))
 
