@@ -147,3 +147,19 @@ def test_ring_in_plane_flexure_matches_thin_ring_theory(n):
     exact = (np.sqrt(STEEL.youngs_modulus * t ** 2 / 12 / (STEEL.density * radius ** 4))
              * n * (n * n - 1) / np.sqrt(n * n + 1) / (2 * np.pi))
     assert _elastic_hz(model, n, "c")[0] == pytest.approx(exact, rel=2e-2)
+
+
+def test_convergence_rate_of_the_torsion_frequencies():
+    """Quadratic (Q9) elements: the eigenvalue error falls as h^(2p) = h^4 (Strang & Fix, An Analysis of
+    the Finite Element Method, 1973, ch. 6). Free steel bar L = 1 m, R = 0.05 m, second torsion mode
+    (exact k c_t / 2L, radially exact in the element): the slope of log error against log h, from
+    h = L/4 to L/16, must be at least 3.5 (4 expected)."""
+    solid = SolidGeometry((Rectangle(-0.5, 0.5, 0.0, 0.05),))
+    exact = 2 * np.sqrt(STEEL.shear_modulus / STEEL.density) / 2.0
+    hs = np.array([0.25, 0.125, 0.0625])
+    err = []
+    for h in hs:
+        model = build_model(solid, h, 6000.0, n_max=0)
+        err.append(abs(_elastic_hz(model, 0, "torsion")[1] / exact - 1))
+    slopes = np.diff(np.log(err)) / np.diff(np.log(hs))
+    assert np.all(slopes >= 3.5), slopes
