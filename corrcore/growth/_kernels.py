@@ -81,21 +81,21 @@ def track_hill(omega, speed, M, band, p_pad, N, length, P, n_max, p, w2, cd, foo
     lo = np.zeros(K, np.int64)
     hi = np.zeros(K, np.int64)
     Gr = np.empty(6, np.complex128)
-    for i in range(nw):
-        for n in range(-n_max, n_max + 1):
-            anyc = False
-            anyp = False
-            for a in range(K):
-                pa = (a - M) * N - n
-                has[a] = pa >= -P and pa <= P and p_start[pa + P + 1] > p_start[pa + P]
-                pad[a] = has[a] and pa >= -p_pad and pa <= p_pad
-                anyc = anyc or has[a]
-                anyp = anyp or pad[a]
-                if has[a]:
-                    lo[a] = 1 if p_rows[pa + P] == 1 else 0
-                    hi[a] = 3 if p_rows[pa + P] == 1 else 4
-            if not anyc:
-                continue
+    for n in range(-n_max, n_max + 1):
+        anyc = False
+        anyp = False
+        for a in range(K):
+            pa = (a - M) * N - n
+            has[a] = pa >= -P and pa <= P and p_start[pa + P + 1] > p_start[pa + P]
+            pad[a] = has[a] and pa >= -p_pad and pa <= p_pad
+            anyc = anyc or has[a]
+            anyp = anyp or pad[a]
+            if has[a]:
+                lo[a] = 1 if p_rows[pa + P] == 1 else 0
+                hi[a] = 3 if p_rows[pa + P] == 1 else 4
+        if not anyc:
+            continue
+        for i in range(nw):
             Om = omega[i] + n * om_l
             iOm = 1j * Om
             om2 = Om * Om
@@ -175,4 +175,21 @@ def track_hill(omega, speed, M, band, p_pad, N, length, P, n_max, p, w2, cd, foo
                                     acc -= Y[a, r, 0] * WX[a2, 0, t] + Y[a, r, 1] * WX[a2, 1, t] + Y[a, r, 2] * WX[a2, 2, t]
                                 out[par, i, a, a2, 0, r, t] += acc
                                 out[par, i, a, a2, 1, r, t] += Om * acc
+    return out
+
+
+@njit(cache=True, nogil=True)
+def modal_sum(omega, poles, A, B, out):
+    """out[i, o] = sum_r (A[r, o] + i omega_i B[r, o]) / (i omega_i - poles[r]) (the wheelset's
+    receptance from its modes; a loop, not BLAS: small products, no thread pool)."""
+    nr, no = A.shape
+    for i in range(omega.size):
+        iw = 1j * omega[i]
+        for o in range(no):
+            out[i, o] = 0.0
+        for r in range(nr):
+            g = 1.0 / (iw - poles[r])
+            gb = iw * g
+            for o in range(no):
+                out[i, o] += g * A[r, o] + gb * B[r, o]
     return out

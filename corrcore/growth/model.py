@@ -49,9 +49,10 @@ MAX_SIDEBANDS = 4
 MIN_BAYS = 8
 MAX_BAYS = 200
 SHORT_RING = 16
-DEFAULT_BAYS = 44
-"""Ring of the map when no number of bays is given: its growth map is within 2 % of the largest
-|growth| of the 88-bay ring's (docs/growth.md, tests/test_growth_convergence.py)."""
+DEFAULT_BAYS = 33
+"""Ring of the map when no number of bays is given (it is 19.8 m long): its growth map differs from
+the 88-bay ring's by at most 2 % of the largest |growth| (1.4 % over 100 - 250 km/h x 0.04 - 0.2 m;
+11 bays: 14 %, 22 bays: 5 %; docs/growth.md, tests/test_growth_convergence.py)."""
 PAD_WAVENUMBER = 25.0
 """Rail harmonics of wavenumber above this (rad/m; only torsion, above about 3 kHz) keep their
 free-rail (direct) term in their own sideband but not its pad correction; it changes the growth map
@@ -129,10 +130,11 @@ class GrowthModel:
         return bool(err <= tol * np.abs(H).max() and abs(self.N0[0] - self.N0[1]) <= tol * self.N0.max())
 
     # ---- operating point ----------------------------------------------------------------------
-    def steady_state(self, speed: float, iterations: int = 4) -> np.ndarray:
-        """(2, 4) operating point (delta_eff, xi, eta, phi) of both contacts at ``speed`` (module doc)."""
+    def steady_state(self, speed: float, iterations: int = 4, modes=None) -> np.ndarray:
+        """(2, 4) operating point (delta_eff, xi, eta, phi) of both contacts at ``speed`` (module doc);
+        ``modes``: the wheelset's :meth:`WheelsetReceptance.modes` at that speed (two-contact form)."""
         s, wh = self.system, self.wheel
-        Hw0 = wh.evaluate(wh.modes(speed), [0.0])[0]
+        Hw0 = wh.evaluate(modes if modes is not None else wh.modes(speed), [0.0])[0]
         h0 = hill(self.moving_track, speed, [0.0], 0, 2)
         Hr0 = two_rail(h0[0, 0, 0, 0], h0[1, 0, 0, 0])
         spin = speed / wh.r0
@@ -230,35 +232,60 @@ class GrowthModel:
             peak[:, c] = CL.along_rail(lin[c].steady_depth, node[:, c])[0]
         return SpeedSolution(float(speed), u0, f[:, M], kap, node, band, peak)
 
-    def map(self, speeds, wavelengths, workers: int | None = None, reference_speed: float | None = None):
-        """GrowthResult over ``speeds`` (m/s) x ``wavelengths`` (m). The contact is linearised once, at
-        the operating point of ``reference_speed`` (default the middle speed): the steady creepages
-        change little with speed (effect on the map < 0.5 %, docs/growth.md). The speeds run in
-        ``workers`` threads (default: up to 2)."""
+    def linearisation_table(self, speeds, wavenumbers, nodes: int = 3):
+        """Contact linearisations at ``nodes`` operating points spanning the steady lateral creepage
+        eta0 of ``speeds`` (it grows with speed: the moving deflection basin; the other steady
+        quantities hardly change): (eta0 nodes, [linearisations of both contacts per node])."""
+        v = np.asarray(speeds, float)
+        picks = np.unique([v.min(), v.max()] + ([float(np.median(v))] if nodes > 2 else []))
+        states = [self.steady_state(x) for x in picks]
+        etas = np.array([u[0, 2] for u in states])
+        return etas, [self.linearise(u, wavenumbers) for u in states]
+
+    @staticmethod
+    def interpolate(table, eta0):
+        """Linearisations at eta0 (Lagrange interpolation over the table's nodes, exact at them)."""
+        import dataclasses
+        etas, lins = table
+        if etas.size == 1 or np.ptp(etas) == 0.0:
+            return lins[0]
+        w = np.array([np.prod([(eta0 - etas[j]) / (etas[i] - etas[j]) for j in range(etas.size) if j != i])
+                      for i in range(etas.size)])
+        out = []
+        for c in range(len(lins[0])):
+            parts = [lin[c] for lin in lins]
+            mix = {name: sum(wi * getattr(pt, name) for wi, pt in zip(w, parts))
+                   for name in ("u0", "f0", "J", "k_hertz", "phi0", "dphi", "steady_depth")}
+            out.append(dataclasses.replace(parts[0], **mix))
+        return out
+
+    def map(self, speeds, wavelengths, workers: int | None = None):
+        """GrowthResult over ``speeds`` (m/s) x ``wavelengths`` (m). The operating point follows the
+        speed (:meth:`steady_state`); the contact Jacobian and wear derivative are interpolated in its
+        steady lateral creepage between linearisations at the lowest, middle and highest speed (the
+        interpolation changes the map by < 0.1 % of its largest value: tests/test_growth_model.py).
+        The speeds run in ``workers`` threads (default: up to 2)."""
         import os
 
         from corrcore.growth.results import GrowthResult
         v = np.atleast_1d(np.asarray(speeds, float))
         lam = np.atleast_1d(np.asarray(wavelengths, float))
-        v_ref = float(np.median(v)) if reference_speed is None else float(reference_speed)
-        u_ref = self.steady_state(v_ref)
-        lin = self.linearise(u_ref, 2 * np.pi / lam)
+        table = self.linearisation_table(v, 2 * np.pi / lam)
         workers = workers or max(1, min(2, os.cpu_count() or 1, v.size))
 
         def one(speed):
-            return self.solve(speed, lam, lin=lin, u0=u_ref)
+            u0 = self.steady_state(speed)
+            return self.solve(speed, lam, lin=self.interpolate(table, u0[0, 2]), u0=u0)
         if workers > 1:
             with ThreadPoolExecutor(workers) as pool:
                 sols = list(pool.map(one, v))
         else:
             sols = [one(x) for x in v]
-        steady = np.array([[self.N0[0], *u_ref[0, 1:]]] * v.size)
+        steady = np.array([[self.N0[0], *sol.steady[0, 1:]] for sol in sols])
         forces = np.array([sol.forces[:, 0, [1, 0, 2]] for sol in sols])
         creep = np.array([sol.creepages[:, 0, 1:] for sol in sols])
-        info = self.describe()
-        info["reference_speed_m_s"] = v_ref
         return GrowthResult.from_wear(v, lam, [sol.band[:, 0] for sol in sols], [sol.peak[:, 0] for sol in sols],
-                                      forces, creep, steady, info)
+                                      forces, creep, steady, self.describe())
 
     def describe(self) -> dict:
         p = self.params
@@ -295,9 +322,9 @@ def growth_map(speeds, wavelengths, params=None, track_params=None, bays=None, w
         il = np.unique(np.linspace(0, lam.size - 1, min(check_points[1], lam.size)).round().astype(int))
         ref = GrowthModel(model.params, track=build_track(tp.replace(n_bays=2 * n)), wheelset_model=wheelset_model,
                           sidebands=sidebands)
-        chk = ref.map(v[iv], lam[il], reference_speed=info["reference_speed_m_s"]).growth_rate_per_passage
+        chk = ref.map(v[iv], lam[il]).growth_rate_per_passage
         mine = result.growth_rate_per_passage[np.ix_(iv, il)]
-        scale = max(float(np.abs(chk).max()), 1e-300)
+        scale = max(float(np.abs(result.growth_rate_per_passage).max()), 1e-300)
         info["convergence"] = {"reference_bays": 2 * n, "points": int(chk.size),
                                "max_change_over_max": float(np.abs(mine - chk).max() / scale)}
     else:

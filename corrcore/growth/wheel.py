@@ -109,8 +109,8 @@ class WheelsetReceptance:
     def evaluate(modes, omega) -> np.ndarray:
         """H at the frequencies ``omega`` (rad/s) from :meth:`modes`: (n_w, 2, 5, 2, 4), or
         (n_w, 5, 4) for the symmetric form."""
+        from corrcore.growth._kernels import modal_sum
         poles, A, B, symmetric = modes
-        w = np.asarray(omega, float).reshape(-1)
-        g = 1.0 / (1j * w[:, None] - poles[None, :])                      # (n_w, nr)
-        H = g @ A + (1j * w[:, None] * g) @ B
+        w = np.ascontiguousarray(np.asarray(omega, float).reshape(-1))
+        H = modal_sum(w, poles, A, B, np.empty((w.size, A.shape[1]), complex))
         return H.reshape((w.size, 5, 4) if symmetric else (w.size, 2, 5, 2, 4))
