@@ -53,23 +53,33 @@ def evaluate(contact, consts, fields, delta, xi, eta, phi):
     return CK.contact_step(float(delta), float(xi), float(eta), float(phi), consts, *fields)
 
 
-def wear_phi(fields, b, e, y_nodes, wavenumbers):
-    """Phi_j(k) of eq. (1): (len(y_nodes), len(wavenumbers)) complex, for the filled FASTSIM fields."""
+def wear_phi(fields, b, e, y_nodes, wavenumbers, cache=None):
+    """Phi_j(k) of eq. (1): (len(y_nodes), len(wavenumbers)) complex, for the filled FASTSIM fields.
+    ``cache``: a dict reused between calls on the same patch (semi-axes): the element shares and
+    phase factors depend only on the patch geometry, not on the creepages."""
     x, y, area, px, py, pz, sx, sy = fields
-    ny = pz.shape[0]
-    dy = 2.0 * b / ny
+    key = (float(b), float(x[0, 0]))
+    geo = None if cache is None else cache.get(key)
+    if geo is None:
+        ny = pz.shape[0]
+        dy = 2.0 * b / ny
+        hy = y_nodes[1] - y_nodes[0]
+        lo = (e + y.ravel() - 0.5 * dy - y_nodes[0]) / hy
+        hi = lo + dy / hy
+        j = np.arange(y_nodes.size)[:, None]
+        share = (_hat_integral(hi[None] - j) - _hat_integral(lo[None] - j)) / (hi - lo)[None]   # (nj, nel)
+        rows = np.flatnonzero(np.abs(share).max(axis=1) > 0)
+        k = np.asarray(wavenumbers, float)[None, :]
+        dxe = area.ravel() / dy
+        phase = np.exp(-1j * x.ravel()[:, None] * k) * np.sinc(dxe[:, None] * k / (2 * np.pi))
+        geo = (rows, share[rows], phase)
+        if cache is not None:
+            cache[key] = geo
+    rows, share, phase = geo
     w = (pz * np.sqrt(sx ** 2 + sy ** 2) * area).ravel()
-    keep = w > 0.0
-    xe, ye, w = x.ravel()[keep], y.ravel()[keep], w[keep]
-    dxe = (area.ravel()[keep] / dy)
-    hy = y_nodes[1] - y_nodes[0]
-    lo = (e + ye - 0.5 * dy - y_nodes[0]) / hy
-    hi = lo + dy / hy
-    j = np.arange(y_nodes.size)[:, None]
-    share = (_hat_integral(hi[None] - j) - _hat_integral(lo[None] - j)) / (hi - lo)[None]   # (nj, nel)
-    k = np.asarray(wavenumbers, float)[None, :]
-    phase = np.exp(-1j * xe[:, None] * k) * np.sinc(dxe[:, None] * k / (2 * np.pi))
-    return (share * w[None]) @ phase
+    out = np.zeros((y_nodes.size, phase.shape[1]), complex)
+    out[rows] = (share * w[None]) @ phase
+    return out
 
 
 def _hat_integral(t):
@@ -113,8 +123,9 @@ def linearise(contact, consts, u0, k_over_h, wear_x_spacing, y_nodes, e, wavenum
     u0 = np.asarray(u0, float)
     y_nodes = np.asarray(y_nodes, float)
     k = np.asarray(wavenumbers, float)
+    cache = {}
     n0, a0, b0, fx0, fy0, mz0 = evaluate(contact, consts, fields, *u0)
-    phi0 = wear_phi(fields, b0, e, y_nodes, k)
+    phi0 = wear_phi(fields, b0, e, y_nodes, k, cache)
     hy = y_nodes[1] - y_nodes[0]
     steady = (k_over_h / hy) * wear_phi(fields, b0, e, y_nodes, [0.0])[:, 0].real
     h = np.array([steps[0] * u0[0], steps[1], steps[2], steps[3] * abs(u0[3]) if u0[3] else 1e-4])
@@ -127,7 +138,7 @@ def linearise(contact, consts, u0, k_over_h, wear_x_spacing, y_nodes, e, wavenum
             u[v] += sgn * h[v]
             n, a, b, fx, fy, mz = evaluate(contact, consts, fields, *u)
             vals.append(np.array([fx, n, fy, mz]))
-            phis.append(wear_phi(fields, b, e, y_nodes, k))
+            phis.append(wear_phi(fields, b, e, y_nodes, k, cache))
         J[:, v] = (vals[0] - vals[1]) / (2 * h[v])
         dphi[v] = (phis[0] - phis[1]) / (2 * h[v])
     factor = k_over_h / hy * np.sinc(k * wear_x_spacing / (2 * np.pi)) ** 2

@@ -158,10 +158,23 @@ class GrowthModel:
         return np.array([fx, n, fy, mz])
 
     def linearise(self, u0, wavenumbers):
-        """ContactLinearisation of both contacts at the operating point u0 (2, 4)."""
+        """ContactLinearisation of both contacts at the operating point u0 (2, 4); for a mirror-symmetric
+        model contact 1's is contact 0's mirrored (J with the lateral and spin parts flipped, the rail
+        nodes across the head reversed)."""
         s, p = self.system, self.params
-        return [CL.linearise(s.contact, s.consts, u0[c], p.k_over_h, p.wear_dx, self.y_nodes, s.frames[c].e,
-                             wavenumbers) for c in range(2)]
+
+        def one(c):
+            return CL.linearise(s.contact, s.consts, u0[c], p.k_over_h, p.wear_dx, self.y_nodes, s.frames[c].e,
+                                wavenumbers)
+        if not self.symmetric:
+            return [one(0), one(1)]
+        import dataclasses
+        lin0 = one(0)
+        mu = np.array([1.0, 1.0, -1.0, -1.0])
+        lin1 = dataclasses.replace(lin0, u0=lin0.u0 * mu, f0=lin0.f0 * MIRROR, J=MIRROR[:, None] * lin0.J * mu[None, :],
+                                   phi0=lin0.phi0[::-1], dphi=lin0.dphi[:, ::-1] * mu[:, None, None],
+                                   steady_depth=lin0.steady_depth[::-1])
+        return [lin0, lin1]
 
     # ---- the Hill system ----------------------------------------------------------------------
     def kinematics(self, speed: float, c: int):

@@ -1,0 +1,45 @@
+"""Growth map benchmarks (issue 10, item 4): a 61 speeds x 121 wavelengths map after the model is
+built (the default ring and the paper's 11-bay ring), the model build, and the whole
+``corrcore growth`` process for that map (warm: numba cache and wheelset model cache filled)."""
+
+from __future__ import annotations
+
+import pathlib
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from _timing import best_of  # noqa: E402
+
+SPEEDS_KMH = np.linspace(100.0, 250.0, 61)
+WAVELENGTHS = np.linspace(0.04, 0.2, 121)
+
+
+def run():
+    from corrcore.growth import GrowthModel
+    from corrcore.growth.model import DEFAULT_BAYS
+    from corrcore.simulation.parameters import SimulationParameters
+    from corrcore.wheelset import load_model
+
+    ws = load_model("paper")
+    v = SPEEDS_KMH / 3.6
+    for bays, label in ((DEFAULT_BAYS, f"default ring, {DEFAULT_BAYS} bays"), (11, "11 bays")):
+        t0 = time.perf_counter()
+        model = GrowthModel(SimulationParameters(), bays, wheelset_model=ws)
+        yield f"growth model build, {label}", time.perf_counter() - t0, "s"
+        model.map(v[:2], WAVELENGTHS[:3])                    # compile / load the numba cache
+        yield f"growth map 61 x 121 after build, {label}", best_of(lambda: model.map(v, WAVELENGTHS), 3), "s"
+        one = best_of(lambda: model.map(v[:1], WAVELENGTHS, workers=1), 3)
+        yield f"growth map one speed x 121 wavelengths, one thread, {label}", one * 1e3, "ms"
+
+    cmd = [sys.executable, "-m", "corrcore.cli", "growth", "--speeds-kmh", "100:250:61",
+           "--wavelengths-m", "0.04:0.2:121", "--json"]
+    subprocess.run(cmd, capture_output=True, check=True)            # warm the caches
+    yield "corrcore growth process, 61 x 121, default ring, warm", best_of(
+        lambda: subprocess.run(cmd, capture_output=True, check=True), 2), "s"
+    cmd_b = cmd + ["--bays", "11"]
+    yield "corrcore growth process, 61 x 121, --bays 11, warm", best_of(
+        lambda: subprocess.run(cmd_b, capture_output=True, check=True), 2), "s"
