@@ -70,6 +70,7 @@ class SpeedSolution:
     node_wear: np.ndarray       # (n_k, 2, n_j) 1x depth per passage at the rail nodes, per m
     band: np.ndarray            # (n_k, 2) 1x mean depth across the worn band
     peak: np.ndarray            # (n_k, 2) 1x depth of the deepest node(s)
+    unstable: bool = False      # the wheelset on its suspension has a growing mode at this speed
 
 
 class GrowthModel:
@@ -130,11 +131,11 @@ class GrowthModel:
         return bool(err <= tol * np.abs(H).max() and abs(self.N0[0] - self.N0[1]) <= tol * self.N0.max())
 
     # ---- operating point ----------------------------------------------------------------------
-    def steady_state(self, speed: float, iterations: int = 4, modes=None) -> np.ndarray:
+    def steady_state(self, speed: float, iterations: int = 4, eigen=None) -> np.ndarray:
         """(2, 4) operating point (delta_eff, xi, eta, phi) of both contacts at ``speed`` (module doc);
-        ``modes``: the wheelset's :meth:`WheelsetReceptance.modes` at that speed (two-contact form)."""
+        ``eigen``: the wheelset's :meth:`WheelsetReceptance.eigen` at that speed, if computed."""
         s, wh = self.system, self.wheel
-        Hw0 = wh.evaluate(modes if modes is not None else wh.modes(speed), [0.0])[0]
+        Hw0 = wh.evaluate(wh.modes(speed, eigen=eigen), [0.0])[0]
         h0 = hill(self.moving_track, speed, [0.0], 0, 2)
         Hr0 = two_rail(h0[0, 0, 0, 0], h0[1, 0, 0, 0])
         spin = speed / wh.r0
@@ -190,20 +191,21 @@ class GrowthModel:
         E[3, 4] = 1.0 / speed
         return E, np.array([fr.nz, 0.0, 0.0, 0.0])
 
-    def solve(self, speed: float, wavelengths, lin=None, u0=None) -> SpeedSolution:
+    def solve(self, speed: float, wavelengths, lin=None, u0=None, eigen=None) -> SpeedSolution:
         """Solve (1) at ``speed`` (m/s) for every wavelength (m); ``lin`` the contact linearisation
-        (default: at this speed's operating point)."""
+        (default: at this speed's operating point); ``eigen`` the wheelset's modes at this speed."""
         s = self.system
         lam = np.atleast_1d(np.asarray(wavelengths, float))
         k = 2 * np.pi / lam
         w = speed * k
         M, K, n = self.sidebands, 2 * self.sidebands + 1, lam.size
+        eigen = self.wheel.eigen(speed) if eigen is None else eigen
         if u0 is None:
-            u0 = self.steady_state(speed)
+            u0 = self.steady_state(speed, eigen=eigen)
         if lin is None:
             lin = self.linearise(u0, k)
         om_s = 2 * np.pi * speed / self.moving_track.spacing
-        modes = self.wheel.modes(speed, self.symmetric)
+        modes = self.wheel.modes(speed, self.symmetric, eigen=eigen)
         nc = 1 if self.symmetric else 2
         hq = hill(self.moving_track, speed, w, M, nc, self.band, self.p_pad)
         if self.symmetric:   # even motions: contact 1 is the mirror image of contact 0
@@ -243,7 +245,9 @@ class GrowthModel:
             node[:, c] = np.einsum("kjv,kv->kj", lin[c].wear_rows(), kap[:, c])
             band[:, c] = node[:, c].sum(axis=1) * hy / (2 * lin[c].b0)
             peak[:, c] = CL.along_rail(lin[c].steady_depth, node[:, c])[0]
-        return SpeedSolution(float(speed), u0, f[:, M], kap, node, band, peak)
+        growth = float(np.max(eigen[0].real))
+        return SpeedSolution(float(speed), u0, f[:, M], kap, node, band, peak,
+                             growth > 1e-6 * float(np.abs(eigen[0]).max()))
 
     def linearisation_table(self, speeds, wavenumbers, nodes: int = 3):
         """Contact linearisations at ``nodes`` operating points spanning the steady lateral creepage
@@ -287,8 +291,9 @@ class GrowthModel:
         workers = workers or max(1, min(2, os.cpu_count() or 1, v.size))
 
         def one(speed):
-            u0 = self.steady_state(speed)
-            return self.solve(speed, lam, lin=self.interpolate(table, u0[0, 2]), u0=u0)
+            eigen = self.wheel.eigen(speed)
+            u0 = self.steady_state(speed, eigen=eigen)
+            return self.solve(speed, lam, lin=self.interpolate(table, u0[0, 2]), u0=u0, eigen=eigen)
         if workers > 1:
             with ThreadPoolExecutor(workers) as pool:
                 sols = list(pool.map(one, v))
@@ -297,8 +302,15 @@ class GrowthModel:
         steady = np.array([[self.N0[0], *sol.steady[0, 1:]] for sol in sols])
         forces = np.array([sol.forces[:, 0, [1, 0, 2]] for sol in sols])
         creep = np.array([sol.creepages[:, 0, 1:] for sol in sols])
+        info = self.describe()
+        info["unstable_speeds_m_s"] = [float(sol.speed) for sol in sols if sol.unstable]
+        if info["unstable_speeds_m_s"]:
+            import warnings
+            warnings.warn(f"the wheelset has a growing mode at {len(info['unstable_speeds_m_s'])} of the speeds "
+                          f"({min(info['unstable_speeds_m_s']) * 3.6:.0f} - {max(info['unstable_speeds_m_s']) * 3.6:.0f} "
+                          "km/h; the paper's form of eq. 39 without stress stiffening?): the growth there is not meaningful")
         return GrowthResult.from_wear(v, lam, [sol.band[:, 0] for sol in sols], [sol.peak[:, 0] for sol in sols],
-                                      forces, creep, steady, self.describe())
+                                      forces, creep, steady, info)
 
     def describe(self) -> dict:
         p = self.params

@@ -75,12 +75,9 @@ class WheelsetReceptance:
         K[np.diag_indices_from(K)] += np.where(d < reg, reg, 0.0)
         return self.M, D, K, spin
 
-    def modes(self, speed: float, symmetric: bool = False):
-        """Modal data at ``speed``: (poles (nr,), A (nr, n_out), B (nr, n_out)) with
-        H(W) = sum_r (A_r + i W B_r) / (i W - pole_r), the columns of A and B the entries of
-        (2, 5, 2, 4) (contact, output, contact, input) flattened, or with ``symmetric`` the (5, 4)
-        response of contact 0 to the mirror-symmetric pair of forces (contact 1's = MIRROR f)."""
-        from corrcore.growth.moving_track import MIRROR
+    def eigen(self, speed: float):
+        """(poles (nr,), a (10, nr), b (10, nr), inputs (nr, 8)) at ``speed``: the state matrix of every
+        uncoupled block diagonalised, H(W) = sum_r (a_r + i W b_r) inputs_r / (i W - pole_r)."""
         M, D, K, spin = self.matrices(speed)
         Cd = self.C_disp + spin * self.C_conv
         poles, A, Bv, IN = [], [], [], []
@@ -98,7 +95,16 @@ class WheelsetReceptance:
             A.append(Cd[:, idx] @ top)
             Bv.append(self.C_vel[:, idx] @ top)
             IN.append(Vi[:, m:] @ Mi @ self.B[idx])
-        lam, a, b, inp = np.concatenate(poles), np.hstack(A), np.hstack(Bv), np.vstack(IN)
+        return np.concatenate(poles), np.hstack(A), np.hstack(Bv), np.vstack(IN)
+
+    def modes(self, speed: float, symmetric: bool = False, eigen=None):
+        """Modal data at ``speed`` for :meth:`evaluate`: (poles (nr,), A (nr, n_out), B (nr, n_out),
+        symmetric) with H(W) = sum_r (A_r + i W B_r) / (i W - pole_r), the columns of A and B the
+        entries of (2, 5, 2, 4) (contact, output, contact, input) flattened, or with ``symmetric`` the
+        (5, 4) response of contact 0 to the mirror-symmetric pair of forces (contact 1's = MIRROR f).
+        ``eigen``: :meth:`eigen` at that speed, if already computed."""
+        from corrcore.growth.moving_track import MIRROR
+        lam, a, b, inp = eigen if eigen is not None else self.eigen(speed)
         if symmetric:
             inp = inp[:, :4] + inp[:, 4:] * MIRROR[None, :]
             a, b = a[:5], b[:5]
