@@ -8,8 +8,33 @@ map run in threads.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
+
+
+class HillArrays(NamedTuple):
+    """The cyclic track's arrays for :func:`track_hill` (corrcore.growth.moving_track.MovingTrack)."""
+
+    n_bays: int
+    length: float
+    p_max: int
+    p: np.ndarray
+    w2: np.ndarray
+    cd: np.ndarray
+    foot: np.ndarray
+    FR: np.ndarray
+    RF: np.ndarray
+    RR: np.ndarray
+    p_start: np.ndarray
+    p_rows: np.ndarray
+    blocks: np.ndarray
+    block_start: np.ndarray
+    poles: np.ndarray
+    residues: np.ndarray
+    kp: np.ndarray
+    cp: np.ndarray
 
 
 @njit(cache=True, nogil=True)
@@ -54,8 +79,7 @@ def _d(w2, cd, Om, om2):
 
 
 @njit(cache=True, nogil=True)
-def track_hill(omega, speed, M, band, p_pad, N, length, P, n_max, p, w2, cd, foot, rho, FR, RF, RR, p_start,
-               p_rows, blocks, block_start, poles, residues, n_par, kp, cp, out):
+def track_hill(omega, speed, M, band, p_pad, n_max, n_par, arrays, out):
     """out[q, i, a, a', 0] += sum_n P_n and out[q, i, a, a', 1] += sum_n Omega_n P_n, P_n (4 x 4) the
     term of eq. (1) of corrcore.growth.moving_track between the base rows (u_x, u_n, u_t2, theta_n)
     of the output and input coordinates, at omega[i], for parity q < n_par (0 even, 1 odd),
@@ -65,7 +89,12 @@ def track_hill(omega, speed, M, band, p_pad, N, length, P, n_max, p, w2, cd, foo
     p_rows[p + P] = 1 if the coordinates of harmonic p touch the base rows 1, 2 only (torsion),
     else 0. residues (n_par, n_pole, 6): the sleeper seat receptance entries (00, 11, 22, 01, 02, 12).
     Coordinates with |p| > p_pad keep their direct (free-rail) term and their share of the block's
-    seat receptance but not the pad term of their own sideband (p_pad >= P: exact)."""
+    seat receptance but not the pad term of their own sideband (p_pad >= P: exact).
+    ``arrays``: a HillArrays; n_max the largest |n| of the sum."""
+    N, length, P = arrays.n_bays, arrays.length, arrays.p_max
+    w2, cd, foot, FR, RF, RR = arrays.w2, arrays.cd, arrays.foot, arrays.FR, arrays.RF, arrays.RR
+    p_start, p_rows, blocks, block_start = arrays.p_start, arrays.p_rows, arrays.blocks, arrays.block_start
+    poles, residues, kp, cp = arrays.poles, arrays.residues, arrays.kp, arrays.cp
     K = 2 * M + 1
     om_l = 2.0 * np.pi * speed / length
     nw = omega.size

@@ -37,6 +37,7 @@ in series with Hertz, as in the time simulation (:mod:`corrcore.growth.model`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -84,6 +85,14 @@ class MovingTrack:
     FR: np.ndarray
     RF: np.ndarray
     RR: np.ndarray
+
+    @cached_property
+    def kernel_arrays(self):
+        """The arrays as the numba kernel's HillArrays (built once)."""
+        from corrcore.growth._kernels import HillArrays
+        return HillArrays(int(self.n_bays), float(self.length), int(self.p_max), self.p, self.w2, self.cd, self.foot,
+                          self.FR, self.RF, self.RR, self.p_start, self.p_rows, self.blocks, self.block_start,
+                          self.poles, self.residues, self.kp, self.cp)
 
     @property
     def n_coordinates(self) -> int:
@@ -241,9 +250,8 @@ def hill(mt: MovingTrack, speed: float, omega, sidebands: int, parities: int = 2
     acc = np.zeros((parities, omega.size, K, K, 2, 4, 4), complex)
     band = 2 * sidebands if band is None else int(band)
     p_pad = mt.p_max if p_pad is None else int(p_pad)
-    track_hill(omega, float(speed), int(sidebands), band, p_pad, mt.n_bays, mt.length, mt.p_max,
-               mt.n_range(sidebands), mt.p, mt.w2, mt.cd, mt.foot, mt.rho, mt.FR, mt.RF, mt.RR, mt.p_start,
-               mt.p_rows, mt.blocks, mt.block_start, mt.poles, mt.residues, int(parities), mt.kp, mt.cp, acc)
+    track_hill(omega, float(speed), int(sidebands), band, p_pad, mt.n_range(sidebands), int(parities),
+               mt.kernel_arrays, acc)
     out = np.empty((parities, omega.size, K, K, N_OUT, N_IN), complex)
     D, V = acc[..., 0, :, :], 1j * acc[..., 1, :, :]
     out[..., 0, :], out[..., 1, :], out[..., 2, :] = D[..., 1, :], D[..., 2, :], V[..., 0, :]
