@@ -171,3 +171,23 @@ def test_result_save_load_and_json(tmp_path):
     from corrcore.errors import InputError
     with pytest.raises(InputError):
         GrowthResult.load(bad)
+
+
+def test_wavelengths_that_divide_the_sleeper_spacing():
+    # lambda = d / j puts a term of the track sum at exactly zero frequency (the rail's rigid modes):
+    # the map stays finite and continuous there
+    m = model()
+    lams = np.array([0.2, 0.15, 0.12, 0.1, 0.075])
+    g = m.map([40.0], lams).growth_rate_per_passage[0]
+    near = m.map([40.0], lams * (1 + 1e-5)).growth_rate_per_passage[0]
+    assert np.all(np.isfinite(g))
+    assert np.allclose(g, near, rtol=1e-3, atol=1e-3 * np.abs(g).max())
+
+
+def test_map_size_is_limited_up_front():
+    from corrcore.errors import InputError
+    from corrcore.growth.model import MAX_MAP_POINTS
+    m = model()
+    n = int(np.sqrt(MAX_MAP_POINTS)) + 2
+    with pytest.raises(InputError, match="map points"):
+        m.map(np.linspace(30.0, 60.0, n), np.linspace(0.05, 0.2, n))

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from corrcore.errors import InputError
+from corrcore.errors import InputError, check_work
 from corrcore.growth import contact_linear as CL
 from corrcore.growth.moving_track import MIRROR, build_moving_track, hill, two_rail
 from corrcore.growth.wheel import WheelsetReceptance
@@ -46,6 +46,9 @@ DEFAULT_BAND = 1
 """Track blocks H[m, m'] computed for |m - m'| <= band; the others (two sleeper-passing orders
 apart) change the map by < 2 % with M = 2 (docs/growth.md) and cost half the time."""
 MAX_SIDEBANDS = 4
+MAX_MAP_POINTS = 4_000_000
+"""Most speeds x wavelengths x (bays / 11) of one map: about 10 min at the measured 0.15 ms per point
+on the 11-bay ring (the cost grows with the ring length)."""
 MIN_BAYS = 8
 MAX_BAYS = 200
 SHORT_RING = 16
@@ -287,6 +290,11 @@ class GrowthModel:
         from corrcore.growth.results import GrowthResult
         v = np.atleast_1d(np.asarray(speeds, float))
         lam = np.atleast_1d(np.asarray(wavelengths, float))
+        check_work("speeds x wavelengths", "map points x (bays / 11)", v.size * lam.size * self.n_bays / 11.0,
+                   MAX_MAP_POINTS)
+        if v.size == 0 or lam.size == 0 or not (np.all(np.isfinite(v)) and np.all(v > 0)
+                                                 and np.all(np.isfinite(lam)) and np.all(lam > 0)):
+            raise InputError("speeds and wavelengths must be non-empty arrays of finite positive values (m/s, m)")
         table = self.linearisation_table(v, 2 * np.pi / lam)
         workers = workers or max(1, min(2, os.cpu_count() or 1, v.size))
 
