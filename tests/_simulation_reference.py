@@ -12,7 +12,7 @@ from scipy.optimize import brentq
 from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G
 from corrcore.simulation._kernels import CREEP_TOL, MAX_CREEP_CALLS
 from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21,
-                                        MEM_J22, MEM_N)
+                                        MEM_J22, MEM_MZ, MEM_N)
 from corrcore.track.rail import railhead_rows
 
 
@@ -27,48 +27,61 @@ JAC = [MEM_J11, MEM_J12, MEM_J21, MEM_J22]
 
 
 def reference_steps(stepper, n_steps):
-    """Advance a copy of the stepper's state by n_steps; returns (qw, qt, records)."""
+    """Advance a copy of the stepper's state by n_steps; returns (qw, qt, records).
+
+    Per step (corrcore.simulation._kernels): accelerations without the contacts at (q_n, v_n*); both
+    normal forces from q_n; each contact's creep velocities from v_{n-1/2} + dt/2 a_n with a_n holding
+    both normal forces and the last creep forces and spin moments, then corrected for this contact's
+    creep forces (Newton / Broyden on FASTSIM); both contacts' forces added at the end."""
     s = stepper.system
     dt, V, spin = stepper.dt, s.params.speed, s.spin
+    h = 0.5 * dt
     st = stepper.state
     qw, vw, aw_prev = st.qw.copy(), st.vw.copy(), st.aw.copy()
     qt, vt, at_prev = st.qt.copy(), st.vt.copy(), st.at.copy()
     prev = st.contact_memory.copy()
     fw = s.constant_force(stepper.u_ref)
     K, C = s.K_track, s.C_track
+    wheel_rows = np.concatenate([s.Pw, s.Th], axis=1)                # (2, 5, nw): u_x, u_y, u_z, theta_y, theta_z
+    blocks = [slice(s.rail_off[c], s.rail_off[c] + s.n_rail) for c in (0, 1)]
     recs = []
     for step in range(n_steps):
         i = stepper.step_index + step
         vws = vw + 0.5 * dt * aw_prev
         vts = vt + 0.5 * dt * at_prev
-        aw = fw - s.Dw @ vws - s.Kw @ qw          # physical forces; M^-1 applied below
-        at = -K @ qt - C @ vts
+        aw_nc = s.Minv @ (fw - s.Dw @ vws - s.Kw @ qw)
+        at_nc = -K @ qt - C @ vts
         x = V * dt * i
+        R, N, delta, dy, force = [], [], [], [], []
+        for c, fr in enumerate(s.frames):
+            R.append(railhead_rows(s.rail, x, fr.e))
+            uw, ur = s.Pw[c] @ qw, R[c][:3] @ qt[blocks[c]]
+            dgeo = fr.ny * (ur[1] - uw[1]) + fr.nz * (ur[2] - uw[2]) + fr.nz * stepper.profile.at(c, x)
+            n_c, d_c = normal_force(dgeo, s.consts[I_CFORCE], s.res_nn[c])
+            N.append(n_c)
+            delta.append(d_c)
+            dy.append(uw[1] - ur[1])
+            force.append(_force(fr, n_c, prev[c, MEM_FX], prev[c, MEM_FY], prev[c, MEM_MZ]))
+        aw_est = aw_nc + s.Minv @ sum(wheel_rows[c].T @ force[c] for c in (0, 1))
+        final = []
         rec = []
         for c, fr in enumerate(s.frames):
-            R = railhead_rows(s.rail, x, fr.e)
-            blk = slice(s.rail_off[c], s.rail_off[c] + s.n_rail)
-            uw, vwc = s.Pw[c] @ qw, s.Pw[c] @ vws + s.Pphi[c] @ qw
-            ow = s.Th[c] @ vws
-            ur, vr = R @ qt[blk], R @ vts[blk]
-            n = np.array([0.0, fr.ny, fr.nz])
             t2 = np.array([0.0, fr.nz, -fr.ny])
-            z = stepper.profile.at(c, x)
-            dgeo = n @ (ur[:3] - uw) + fr.nz * z
-            N, delta = normal_force(dgeo, s.consts[I_CFORCE], s.res_nn[c])
+            at_est = at_nc[blocks[c]] - R[c].T @ force[c]
+            dv = wheel_rows[c] @ (vw + h * aw_est) - R[c] @ (vt[blocks[c]] + h * at_est)
+            dv[:3] += s.Pphi[c] @ qw
             T = np.column_stack([[1.0, 0, 0], t2])                # (3, 2)
-            Mob = s.Pw[c] @ s.Minv @ s.Pw[c].T + R[:3] @ R[:3].T
+            Mob = s.Pw[c] @ s.Minv @ s.Pw[c].T + R[c][:3] @ R[c][:3].T
             M2 = T.T @ Mob @ T
-            s0 = np.array([vwc[0] - vr[0] + spin * fr.ny / fr.nz * (uw[1] - ur[1]),
-                           t2 @ (vwc - vr[:3])])
-            phi = (spin * fr.ny + fr.ny * (ow[0] - vr[3]) + fr.nz * (ow[1] - vr[4])) / V
+            s0 = np.array([dv[0] + spin * fr.ny / fr.nz * dy[c], t2 @ dv[:3]])
+            phi = (spin * fr.ny + fr.ny * dv[3] + fr.nz * dv[4]) / V
             Fp = prev[c, [MEM_FX, MEM_FY]]
             F = 2 * Fp - prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE]]             # extrapolated start
             J = prev[c, JAC].reshape(2, 2)           # dF/dw carried over, Broyden-updated
             w_old = f_old = None
             for it in range(MAX_CREEP_CALLS):
-                w = s0 + 0.5 * dt * M2 @ (F - Fp)
-                res = s.contact.evaluate(delta, w[0] / V, w[1] / V, phi, V)
+                w = s0 + h * M2 @ (F - Fp)
+                res = s.contact.evaluate(delta[c], w[0] / V, w[1] / V, phi, V)
                 f = np.array([res.fx, res.fy])
                 g = F - f
                 if res.normal_force <= 0 or np.abs(g).sum() <= CREEP_TOL * res.normal_force:
@@ -83,17 +96,17 @@ def reference_steps(stepper, n_steps):
                     kap = min(1.0, np.hypot(*f) / lin) if lin > 0 else 1.0
                     J = np.diag(-kap * k)
                 w_old, f_old = w, f
-                H = np.eye(2) - 0.5 * dt * J @ M2
+                H = np.eye(2) - h * J @ M2
                 F = F - np.linalg.solve(H, g)
             prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE]] = Fp
             prev[c, JAC] = J.ravel()
-            Fw = N * n + f[0] * np.array([1.0, 0, 0]) + f[1] * t2
-            mz = res.mz
-            aw += s.Pw[c].T @ Fw + (fr.ny * s.Th[c, 0] + fr.nz * s.Th[c, 1]) * mz
-            at[blk] -= R[:3].T @ Fw + (fr.ny * R[3] + fr.nz * R[4]) * mz
-            prev[c, [MEM_N, MEM_FX, MEM_FY]] = (N, f[0], f[1])
-            rec.append((N, f[0], f[1], mz))
-        aw = s.Minv @ aw
+            prev[c, [MEM_N, MEM_FX, MEM_FY, MEM_MZ]] = (N[c], f[0], f[1], res.mz)
+            final.append(_force(fr, N[c], f[0], f[1], res.mz))
+            rec.append((N[c], f[0], f[1], res.mz))
+        aw = aw_nc + s.Minv @ sum(wheel_rows[c].T @ final[c] for c in (0, 1))
+        at = at_nc.copy()
+        for c in (0, 1):
+            at[blocks[c]] -= R[c].T @ final[c]
         vw = vw + dt * aw
         qw = qw + dt * vw
         aw_prev = aw
@@ -102,3 +115,8 @@ def reference_steps(stepper, n_steps):
         at_prev = at
         recs.append(rec)
     return qw, qt, np.array(recs)
+
+
+def _force(frame, n, fx, fy, mz):
+    """Force on the wheel N n + Fx e_x + Fy t2 and the moment Mz n: (x, y, z, moment y, z)."""
+    return np.array([fx, n * frame.ny + fy * frame.nz, n * frame.nz - fy * frame.ny, frame.ny * mz, frame.nz * mz])

@@ -3,17 +3,22 @@ the state updated in place.
 
 The time loop :func:`run_steps` advances the wheelset (dense modal matrices) and the cyclic track
 (block-diagonal local matrices plus the railpad coupling B^T k B, all in CSR) with the explicit
-central-difference (leapfrog) scheme and a second-order velocity predictor for the
-velocity-dependent forces (damping, gyroscopic, creep):
+central-difference (leapfrog) scheme, a second-order velocity predictor for the damping and
+gyroscopic forces, and the mean of the half-step velocities for the creep velocities:
 
-    v_n*    = v_{n-1/2} + dt/2 a_{n-1}
-    a_n     = f(t_n, q_n, v_n*)
+    v_n*    = v_{n-1/2} + dt/2 a_{n-1}                  (damping, gyroscopic forces)
+    a_n     = f(t_n, q_n, v_n*, F_n)
+    creep velocities from v_n = v_{n-1/2} + dt/2 a_n    (implicit in the creep forces F_n)
     v_{n+1/2} = v_{n-1/2} + dt a_n,     q_{n+1} = q_n + dt v_{n+1/2}
 
 Contact forces at t_n come from Hertz (with the track's residual flexibility in series, solved by
-Newton per step) and FASTSIM (:func:`corrcore.contact._kernels.contact_step`); the tangential forces are
-implicit in the contact-point velocity (see :func:`creep_forces`: the explicit creep force would be
-unstable on the railhead's light torsion modes). Archard wear is deposited with
+Newton per step) and FASTSIM (:func:`corrcore.contact._kernels.contact_step`). The creep velocities
+use this step's accelerations (springs at q_n, the normal forces of both contacts, the other
+contact's and the spin moment's last values), and this contact's creep forces implicitly
+(:func:`creep_forces`): an explicit creep force is unstable on the railhead's light torsion modes,
+and creep velocities from the last step's accelerations (v_n*) are unstable for dt >~ 2e-5 s once
+the creep damping is strong (low speed) - the mean of the half-step velocities is stable up to the
+leapfrog's own limit dt < 2 / omega_max. Archard wear is deposited with
 :func:`corrcore.contact._kernels.archard_deposit`. The railhead rows are the track's
 (:func:`corrcore.track._kernels.railhead_rows`). Conventions: :mod:`corrcore.simulation.kinematics.creepage`.
 """
@@ -27,7 +32,7 @@ from numba import njit
 
 from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, archard_deposit, contact_step
 from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21,
-                                        MEM_J22, MEM_N, StepArrays)
+                                        MEM_J22, MEM_MZ, MEM_N, StepArrays)
 from corrcore.track._kernels import railhead_rows
 
 # columns of the per-step record of each contact
@@ -136,13 +141,15 @@ def wheelset_accel(wheelset, q, v, out):
 def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
     """Implicit creep forces of one contact: (a, b, Fx, Fy, Mz, xi, eta, FASTSIM calls).
 
-    creep = (s1, s2, phi): creep velocities of the predictor along (e_x, t2), m/s, and the spin, 1/m;
-    mobility = (m11, m12, m22) of the contact point in those directions (M = Phi_c M^-1 Phi_c^T +
-    R R^T); h = dt / 2. The creep velocity is that of the predictor corrected by h M (F - F_before):
-    trapezoidal in the contact-point velocity, solved by Newton with a Broyden-updated Jacobian
-    (the explicit creep force is unstable: its damping G a b C22 / V ~ 2e5 N s/m on the railhead's
-    light torsion modes exceeds 2 / dt). ``memory`` (N_MEMORY,) is this contact's row of
-    RunState.contact_memory (updated here except N and the forces); ``fields`` its FASTSIM fields.
+    creep = (s1, s2, phi): creep velocities at t_n along (e_x, t2), m/s, with the last step's creep
+    forces F_last, and the spin, 1/m; mobility = (m11, m12, m22) of the contact point in those
+    directions (M = Phi_c M^-1 Phi_c^T + R R^T); h = dt / 2. The creep velocity with this step's
+    forces F is w = creep + h M (F - F_last): the contact-point velocity at t_n is the mean of the
+    half-step velocities, v_{n-1/2} + h a_n (implicit, as Newmark gamma = 1/2 for damping: stable
+    for every creep damping up to the leapfrog's own limit; the explicit creep force is unstable,
+    its damping G a b C22 / V ~ 2e5 N s/m on the railhead's light torsion modes exceeding 2 / dt).
+    Solved by Newton with a Broyden-updated Jacobian. ``memory`` (N_MEMORY,) is this contact's row of
+    RunState.contact_memory (F_before and the Jacobian are updated here); ``fields`` its FASTSIM fields.
     """
     s1, s2, phi = creep
     m11, m12, m22 = mobility
@@ -232,100 +239,165 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
 
 
 @njit(cache=True, nogil=True)
-def contact_forces(c, x_c, stepping, wheelset, contact, rows, railhead, step, memory, fields, rec):
-    """Contact c at x_c: creepages, Hertz + FASTSIM, forces added to step.aw (wheel) and step.at (rail).
-
-    rows (5, n_rail): the railhead rows at (x_c, e_c); memory: RunState.contact_memory (2, N_MEMORY);
-    fields: this contact's FASTSIM fields (a tuple of (ny, nx) arrays); rec (N_REC,) gets the
-    contact's record of this step. Returns (N, b) (normal force, lateral semi-axis)."""
+def normal_contact(c, x_c, wheelset, contact, rows, railhead, qw, qt, memory):
+    """Normal force of contact c from the displacements: (N, delta_eff, dy), dy = u_w,y - u_r,y the
+    relative lateral displacement (rolling-radius difference on the cone). rows (5, n_rail): the
+    railhead rows at (x_c, e_c)."""
     ws = wheelset
-    speed = stepping.speed
-    spin = ws.spin
+    off = contact.rail_offset[c]
+    uw1 = 0.0
+    uw2 = 0.0
+    for j in range(qw.size):
+        uw1 += ws.P[c, 1, j] * qw[j]
+        uw2 += ws.P[c, 2, j] * qw[j]
+    ur1 = 0.0
+    ur2 = 0.0
+    for j in range(rows.shape[1]):
+        ur1 += rows[1, j] * qt[off + j]
+        ur2 += rows[2, j] * qt[off + j]
     ny = contact.ny[c]
     nz = contact.nz[c]
-    off = contact.rail_offset[c]
-    n_rail = rows.shape[1]
-    qw, vw, qt, vt = step.qw, step.vw, step.qt, step.vt
-    nw = qw.size
-    u_w = np.zeros(3)
-    v_w = np.zeros(3)
-    for d in range(3):
-        su = 0.0
-        sv = 0.0
-        for j in range(nw):
-            su += ws.P[c, d, j] * qw[j]
-            sv += ws.P[c, d, j] * vw[j] + ws.P_conv[c, d, j] * qw[j]
-        u_w[d] = su
-        v_w[d] = sv
-    ow_y = 0.0
-    ow_z = 0.0
-    for j in range(nw):
-        ow_y += ws.Theta[c, 0, j] * vw[j]
-        ow_z += ws.Theta[c, 1, j] * vw[j]
-    u_r = np.zeros(5)
-    v_r = np.zeros(5)
-    for d in range(5):
-        su = 0.0
-        sv = 0.0
-        for j in range(n_rail):
-            su += rows[d, j] * qt[off + j]
-            sv += rows[d, j] * vt[off + j]
-        u_r[d] = su
-        v_r[d] = sv
     z_rail = profile_height(railhead.height, c, railhead.length, x_c)
-    delta_geo = ny * (u_r[1] - u_w[1]) + nz * (u_r[2] - u_w[2]) + nz * z_rail
-    n_force, delta = normal_force_series(delta_geo, contact.law[I_CFORCE], contact.residual[c],
-                                         memory[c, MEM_N])
-    # tangential mobility in the (e_x, t2) directions, t2 = (0, nz, -ny)
-    m11 = 0.0
-    m12 = 0.0
-    m22 = 0.0
-    for j in range(nw):        # wheel: P M^-1 P^T (G = rows of M^-1 P^T)
-        p1 = ws.P[c, 0, j]
-        p2 = nz * ws.P[c, 1, j] + -ny * ws.P[c, 2, j]
-        g1 = ws.G[c, 0, j]
-        g2 = nz * ws.G[c, 1, j] + -ny * ws.G[c, 2, j]
-        m11 += p1 * g1
-        m12 += 0.5 * (p1 * g2 + p2 * g1)
-        m22 += p2 * g2
-    for j in range(n_rail):
-        p1 = rows[0, j]
-        p2 = nz * rows[1, j] + -ny * rows[2, j]
-        m11 += p1 * p1
-        m12 += p1 * p2
-        m22 += p2 * p2
-    dy = u_w[1] - u_r[1]
-    s1 = v_w[0] - v_r[0] + spin * (ny / nz) * dy          # creep velocities of the predictor, m/s
-    s2 = nz * (v_w[1] - v_r[1]) - ny * (v_w[2] - v_r[2])
-    phi = (spin * ny + ny * (ow_y - v_r[3]) + nz * (ow_z - v_r[4])) / speed
-    a, b, fx, fy, mz, xi, eta, calls = creep_forces((s1, s2, phi), 0.5 * stepping.dt, (m11, m12, m22), speed,
-                                                    delta, contact.law, memory[c], fields)
-    # force on the wheel: N n + Fx e_x + Fy t2; moment Mz about n
-    Fwx = fx
-    Fwy = n_force * ny + fy * nz
-    Fwz = n_force * nz - fy * ny
+    delta_geo = ny * (ur1 - uw1) + nz * (ur2 - uw2) + nz * z_rail
+    n_force, delta = normal_force_series(delta_geo, contact.law[I_CFORCE], contact.residual[c], memory[c, MEM_N])
+    return n_force, delta, uw1 - ur1
+
+
+@njit(cache=True, nogil=True)
+def contact_force_vector(c, contact, n_force, fx, fy, mz, out):
+    """out (5,) = the force on the wheel N n + Fx e_x + Fy t2 (x, y, z) and the moment Mz n (y, z)."""
+    ny = contact.ny[c]
+    nz = contact.nz[c]
+    out[0] = fx
+    out[1] = n_force * ny + fy * nz
+    out[2] = n_force * nz - fy * ny
+    out[3] = ny * mz
+    out[4] = nz * mz
+
+
+@njit(cache=True, nogil=True)
+def relative_velocity(c, wheelset, contact, rows, step, h, force, out):
+    """Velocity of the wheel relative to the rail at contact c at t_n (out (5,): x, y, z, rotation
+    rates y, z) and the tangential mobility (m11, m12, m22) in (e_x, t2), returned.
+
+    Velocities at t_n = v_{n-1/2} + h a_n (h = dt/2: the mean of the half-step velocities), a_n the
+    accelerations of step n: step.aw, step.at without the contact forces, plus the contact forces
+    force (2, 5) (contact_force_vector of both contacts: this step's normal forces, the last step's
+    creep forces; the implicit creep solve corrects its own creep forces): wheel h W[c, c'] force[c'],
+    W the wheelset's contact mobility; rail -h R R^T force[c] (unit modal masses)."""
+    ws = wheelset
+    qw, qt = step.qw, step.qt
+    vw, vt = step.vw_half, step.vt_half
     aw, at = step.aw, step.at
-    for j in range(nw):
-        aw[j] += (ws.G[c, 0, j] * Fwx + ws.G[c, 1, j] * Fwy + ws.G[c, 2, j] * Fwz
-                  + (ny * ws.G_theta[c, 0, j] + nz * ws.G_theta[c, 1, j]) * mz)
-    for j in range(n_rail):
-        at[off + j] -= rows[0, j] * Fwx + rows[1, j] * Fwy + rows[2, j] * Fwz + (ny * rows[3, j] + nz * rows[4, j]) * mz
-    memory[c, MEM_N] = n_force
-    memory[c, MEM_FX] = fx
-    memory[c, MEM_FY] = fy
-    rec[REC_N] = n_force
-    rec[REC_FX] = fx
-    rec[REC_FY] = fy
-    rec[REC_MZ] = mz
-    rec[REC_XI] = xi
-    rec[REC_ETA] = eta
-    rec[REC_PHI] = phi
-    rec[REC_DELTA] = delta
-    rec[REC_A] = a
-    rec[REC_B] = b
-    rec[REC_X] = x_c
-    rec[REC_CALLS] = calls
-    return n_force, b
+    off = contact.rail_offset[c]
+    ny = contact.ny[c]
+    nz = contact.nz[c]
+    for d in range(5):
+        out[d] = 0.0
+    for j in range(qw.size):            # wheel: [P; Theta] (v + h a) + Omega P_phi q
+        vj = vw[j] + h * aw[j]
+        for d in range(3):
+            out[d] += ws.P[c, d, j] * vj + ws.P_conv[c, d, j] * qw[j]
+        out[3] += ws.Theta[c, 0, j] * vj
+        out[4] += ws.Theta[c, 1, j] * vj
+    for cc in range(2):
+        for d in range(5):
+            acc = 0.0
+            for e in range(5):
+                acc += ws.mobility[c, cc, d, e] * force[cc, e]
+            out[d] += h * acc
+    m11 = ws.mobility[c, c, 0, 0]
+    m12 = nz * ws.mobility[c, c, 0, 1] - ny * ws.mobility[c, c, 0, 2]
+    m22 = (nz * nz * ws.mobility[c, c, 1, 1] - 2.0 * ny * nz * ws.mobility[c, c, 1, 2]
+           + ny * ny * ws.mobility[c, c, 2, 2])
+    for j in range(rows.shape[1]):       # rail: R (v + h (a - R^T force)), minus
+        r0 = rows[0, j]
+        r1 = rows[1, j]
+        r2 = rows[2, j]
+        r3 = rows[3, j]
+        r4 = rows[4, j]
+        fj = r0 * force[c, 0] + r1 * force[c, 1] + r2 * force[c, 2] + r3 * force[c, 3] + r4 * force[c, 4]
+        vj = vt[off + j] + h * (at[off + j] - fj)
+        out[0] -= r0 * vj
+        out[1] -= r1 * vj
+        out[2] -= r2 * vj
+        out[3] -= r3 * vj
+        out[4] -= r4 * vj
+        p2 = nz * r1 - ny * r2
+        m11 += r0 * r0
+        m12 += r0 * p2
+        m22 += p2 * p2
+    return m11, m12, m22
+
+
+@njit(cache=True, nogil=True)
+def apply_contact_force(c, wheelset, contact, rows, force, aw, at):
+    """Add the contact force (5,) (on the wheel) of contact c to aw and its reaction to at."""
+    ws = wheelset
+    for j in range(aw.size):
+        aw[j] += (ws.G[c, 0, j] * force[0] + ws.G[c, 1, j] * force[1] + ws.G[c, 2, j] * force[2]
+                  + ws.G_theta[c, 0, j] * force[3] + ws.G_theta[c, 1, j] * force[4])
+    off = contact.rail_offset[c]
+    for j in range(rows.shape[1]):
+        at[off + j] -= (rows[0, j] * force[0] + rows[1, j] * force[1] + rows[2, j] * force[2]
+                        + rows[3, j] * force[3] + rows[4, j] * force[4])
+
+
+@njit(cache=True, nogil=True)
+def contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memory, fields, rec):
+    """Both contacts at x_c: normal forces, creepages, Hertz + FASTSIM with the implicit creep forces,
+    all added to step.aw (wheel) and step.at (rails); rec (2, N_REC) gets this step's record.
+
+    rows (2, 5, n_rail): the railhead rows of both contacts; memory: RunState.contact_memory; fields:
+    FastsimFields. Returns the lateral semi-axes b (2,) for the wear deposit (0 out of contact)."""
+    h = 0.5 * stepping.dt
+    speed = stepping.speed
+    spin = wheelset.spin
+    force = np.zeros((2, 5))
+    normal = np.zeros(2)
+    delta = np.zeros(2)
+    dy = np.zeros(2)
+    for c in range(2):
+        normal[c], delta[c], dy[c] = normal_contact(c, x_c, wheelset, contact, rows[c], railhead, step.qw, step.qt,
+                                                    memory)
+        contact_force_vector(c, contact, normal[c], memory[c, MEM_FX], memory[c, MEM_FY], memory[c, MEM_MZ],
+                             force[c])
+    dv = np.zeros(5)
+    semi_b = np.zeros(2)
+    final = np.zeros((2, 5))
+    for c in range(2):
+        ny = contact.ny[c]
+        nz = contact.nz[c]
+        mobility = relative_velocity(c, wheelset, contact, rows[c], step, h, force, dv)
+        s1 = dv[0] + spin * (ny / nz) * dy[c]          # creep velocities at t_n with the last creep forces
+        s2 = nz * dv[1] - ny * dv[2]
+        phi = (spin * ny + ny * dv[3] + nz * dv[4]) / speed
+        f_c = (fields.element_x[c], fields.element_y[c], fields.element_area[c], fields.traction_x[c],
+               fields.traction_y[c], fields.pressure[c], fields.slip_x[c], fields.slip_y[c])
+        a, b, fx, fy, mz, xi, eta, calls = creep_forces((s1, s2, phi), h, mobility, speed, delta[c], contact.law,
+                                                        memory[c], f_c)
+        contact_force_vector(c, contact, normal[c], fx, fy, mz, final[c])
+        memory[c, MEM_N] = normal[c]
+        memory[c, MEM_FX] = fx
+        memory[c, MEM_FY] = fy
+        memory[c, MEM_MZ] = mz
+        semi_b[c] = b if normal[c] > 0.0 else 0.0
+        r = rec[c]
+        r[REC_N] = normal[c]
+        r[REC_FX] = fx
+        r[REC_FY] = fy
+        r[REC_MZ] = mz
+        r[REC_XI] = xi
+        r[REC_ETA] = eta
+        r[REC_PHI] = phi
+        r[REC_DELTA] = delta[c]
+        r[REC_A] = a
+        r[REC_B] = b
+        r[REC_X] = x_c
+        r[REC_CALLS] = calls
+    for c in range(2):
+        apply_contact_force(c, wheelset, contact, rows[c], final[c], step.aw, step.at)
+    return semi_b
 
 
 @njit(cache=True, nogil=True)
@@ -354,11 +426,11 @@ def run_steps(n_steps, i_start, stepping, wheelset, track, rail, contact, railhe
     qw, vw, aw_prev, qt, vt, at_prev, memory = state
     nw = qw.size
     nt = qt.size
-    step = StepArrays(qw, np.empty(nw), qt, np.empty(nt), np.empty(nw), np.empty(nt))
+    step = StepArrays(qw, np.empty(nw), qt, np.empty(nt), np.empty(nw), np.empty(nt), vw, vt)
     vws, vts, aw, at = step.vw, step.vt, step.aw, step.at
     work = np.empty(track.B.indptr.size - 1)
-    rows = np.empty((5, rail.wavenumber.size))
-    one = np.zeros(N_REC)
+    rows = np.empty((2, 5, rail.wavenumber.size))
+    one = np.zeros((2, N_REC))
     vol = 0.0
     lost = 0.0
     for k in range(n_steps):
@@ -370,19 +442,21 @@ def run_steps(n_steps, i_start, stepping, wheelset, track, rail, contact, railhe
         wheelset_accel(wheelset, qw, vws, aw)
         track_accel(track, qt, vts, work, at)
         x_c = stepping.speed * dt * i
-        store = (k % rec_every) == 0
         for c in range(2):
-            f_c = (fields.element_x[c], fields.element_y[c], fields.element_area[c], fields.traction_x[c],
-                   fields.traction_y[c], fields.pressure[c], fields.slip_x[c], fields.slip_y[c])
-            railhead_rows(rail, x_c, contact.e[c], rows)
-            n_out, b = contact_forces(c, x_c, stepping, wheelset, contact, rows, railhead, step, memory, f_c, one)
-            if store:
+            railhead_rows(rail, x_c, contact.e[c], rows[c])
+        semi_b = contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memory, fields, one)
+        if (k % rec_every) == 0:
+            for c in range(2):
                 for r in range(N_REC):
-                    rec[k // rec_every, c, r] = one[r]
-            if wear.record and n_out > 0.0:
-                d1, d2 = deposit_wear(c, x_c, stepping, contact, railhead, wear, f_c, b)
-                vol += d1
-                lost += d2
+                    rec[k // rec_every, c, r] = one[c, r]
+        if wear.record:
+            for c in range(2):
+                if semi_b[c] > 0.0:
+                    f_c = (fields.element_x[c], fields.element_y[c], fields.element_area[c], fields.traction_x[c],
+                           fields.traction_y[c], fields.pressure[c], fields.slip_x[c], fields.slip_y[c])
+                    d1, d2 = deposit_wear(c, x_c, stepping, contact, railhead, wear, f_c, semi_b[c])
+                    vol += d1
+                    lost += d2
         for j in range(nw):
             vw[j] += dt * aw[j]
             qw[j] += dt * vw[j]

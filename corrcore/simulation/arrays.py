@@ -22,10 +22,11 @@ from typing import NamedTuple
 import numpy as np
 
 # The contact memory of the implicit creep forces (RunState.contact_memory[c, MEM_*]): the last
-# step's normal and creep forces, the creep forces of the step before (the Newton start extrapolates
-# them) and the Broyden Jacobian dF/dw (N per m/s) of the creep forces on the creep velocities.
-MEM_N, MEM_FX, MEM_FY, MEM_FX_BEFORE, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21, MEM_J22 = range(9)
-N_MEMORY = 9
+# step's normal force, creep forces and spin moment, the creep forces of the step before (the Newton
+# start extrapolates them) and the Broyden Jacobian dF/dw (N per m/s) of the creep forces on the
+# creep velocities.
+MEM_N, MEM_FX, MEM_FY, MEM_MZ, MEM_FX_BEFORE, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21, MEM_J22 = range(10)
+N_MEMORY = 10
 
 
 class Stepping(NamedTuple):
@@ -42,7 +43,9 @@ class WheelsetArrays(NamedTuple):
     D, K (nw, nw); f (nw,) the constant force (load, centrifugal, spring reference k u_ref);
     P (2, 3, nw) displacement rows Phi_c at the contact points; P_conv (2, 3, nw) Omega x the
     convective rows (vertical row zero); Theta (2, 2, nw) rotation rows (theta_y, theta_z);
-    G (2, 3, nw), G_theta (2, 2, nw): M^-1 Phi_c^T, M^-1 Theta_c^T as rows; spin Omega (rad/s)."""
+    G (2, 3, nw), G_theta (2, 2, nw): M^-1 Phi_c^T, M^-1 Theta_c^T as rows; mobility (2, 2, 5, 5):
+    W[c, c'] = [Phi; Theta]_c M^-1 [Phi; Theta]_c'^T, the velocity (x, y, z, rotation y, z) at
+    contact c per unit impulse of force and moment at contact c'; spin Omega (rad/s)."""
 
     D: np.ndarray
     K: np.ndarray
@@ -52,6 +55,7 @@ class WheelsetArrays(NamedTuple):
     Theta: np.ndarray
     G: np.ndarray
     G_theta: np.ndarray
+    mobility: np.ndarray
     spin: float
 
 
@@ -148,8 +152,9 @@ class RunState(NamedTuple):
 
 
 class StepArrays(NamedTuple):
-    """Inside one step: displacements, predicted velocities v_n* and the accelerations being summed,
-    wheelset and track (built once per run_steps call; the arrays change, the tuple does not)."""
+    """Inside one step: displacements, predicted velocities v_n* (for damping and gyroscopic forces),
+    the accelerations being summed and the half-step velocities v_{n-1/2} of the wheelset and the
+    track (built once per run_steps call; the arrays change, the tuple does not)."""
 
     qw: np.ndarray
     vw: np.ndarray
@@ -157,3 +162,5 @@ class StepArrays(NamedTuple):
     vt: np.ndarray
     aw: np.ndarray
     at: np.ndarray
+    vw_half: np.ndarray
+    vt_half: np.ndarray

@@ -81,11 +81,14 @@ class CoupledSystem:
     def wheelset_arrays(self, u_ref) -> WheelsetArrays:
         """The wheelset's loop arrays (M^-1 premultiplied) with the suspension frame at u_ref."""
         Minv = self.Minv
+        rows = np.concatenate([self.Pw, self.Th], axis=1)                  # (2, 5, Nw)
+        mobility = np.einsum("cdi,ij,kej->ckde", rows, Minv, rows)
         return WheelsetArrays(D=np.ascontiguousarray(Minv @ self.Dw), K=np.ascontiguousarray(Minv @ self.Kw),
                               f=np.ascontiguousarray(Minv @ self.constant_force(u_ref)),
                               P=self.Pw, P_conv=self.Pphi, Theta=self.Th,
                               G=np.ascontiguousarray(np.einsum("ij,cdj->cdi", Minv, self.Pw)),
                               G_theta=np.ascontiguousarray(np.einsum("ij,cdj->cdi", Minv, self.Th)),
+                              mobility=np.ascontiguousarray(0.5 * (mobility + mobility.transpose(1, 0, 3, 2))),
                               spin=float(self.spin))
 
     def contact_constants(self) -> ContactConstants:
