@@ -14,7 +14,8 @@ roughness of 10 um on both rails on the same ring and takes the 1x component of 
 Measured deviations (docs/growth.md, "Agreement"): at B-B (198 km/h, 0.156 m) the time simulation's
 own 1x band wear drops by 15 % from 2 to 10 um (1.38e-8 -> 1.21e-8): at 2 um the model is within
 4 % and 5 deg, at 10 um 18 % above. At 250 km/h, 0.045 m (1.54 kHz) the model is 11 - 14 % off in W/A
-at every amplitude (forces within 2 %); phi within 4 deg at 0.5 - 2 um, 15 deg at 10 um.
+at every amplitude (forces within 2 %); phi within 4 deg at 0.5 - 2 um, 15 deg at 10 um (-12.6 %,
++14.8 deg).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ POINTS = [
     (160.0, 0.16, 8, 0.10, 10.0),
     (180.0, 0.064, 8, 0.10, 10.0),
     (220.0, 0.13, 13, 0.10, 10.0),
-    (250.0, 0.045, 9, 0.15, 20.0),      # measured -11 % and +15 deg at 10 um (see the module doc)
+    (250.0, 0.045, 9, 0.15, 20.0),      # measured -12.6 % and +14.8 deg at 10 um (see the module doc)
 ]
 
 

@@ -194,16 +194,23 @@ def track_hill(omega, speed, M, band, p_pad, n_max, n_par, arrays, out):
                     for a2 in range(max(0, a - band), min(K, a + band + 1)):
                         if not has[a2]:
                             continue
-                        both = pad[a] and pad[a2]
-                        if not both and a != a2:
-                            continue
-                        for r in range(lo[a], hi[a]):
-                            for t in range(lo[a2], hi[a2]):
-                                acc = Dd[a, r, t] if a == a2 else 0j
-                                if both:
-                                    acc -= Y[a, r, 0] * WX[a2, 0, t] + Y[a, r, 1] * WX[a2, 1, t] + Y[a, r, 2] * WX[a2, 2, t]
-                                out[par, i, a, a2, 0, r, t] += acc
-                                out[par, i, a, a2, 1, r, t] += Om * acc
+                        o = out[par, i, a, a2]
+                        if pad[a] and pad[a2]:
+                            for r in range(lo[a], hi[a]):
+                                y0 = Y[a, r, 0]
+                                y1 = Y[a, r, 1]
+                                y2 = Y[a, r, 2]
+                                for t in range(lo[a2], hi[a2]):
+                                    acc = -(y0 * WX[a2, 0, t] + y1 * WX[a2, 1, t] + y2 * WX[a2, 2, t])
+                                    if a == a2:
+                                        acc += Dd[a, r, t]
+                                    o[0, r, t] += acc
+                                    o[1, r, t] += Om * acc
+                        elif a == a2:
+                            for r in range(lo[a], hi[a]):
+                                for t in range(lo[a], hi[a]):
+                                    o[0, r, t] += Dd[a, r, t]
+                                    o[1, r, t] += Om * Dd[a, r, t]
     return out
 
 
