@@ -82,7 +82,7 @@ class GrowthModel:
     :meth:`map` for a speed x wavelength grid."""
 
     def __init__(self, params=None, n_bays: int = 11, wheelset_model=None, track=None,
-                 sidebands: int = DEFAULT_SIDEBANDS, band: int = DEFAULT_BAND):
+                 sidebands: int = DEFAULT_SIDEBANDS, band: int = DEFAULT_BAND, reuse=None):
         from corrcore.simulation.coupled import assemble, static_equilibrium, wheelset_matrices
         from corrcore.simulation.parameters import SimulationParameters
         from corrcore.simulation.roughness import RailProfile
@@ -103,17 +103,25 @@ class GrowthModel:
         self.p_pad = int(PAD_WAVENUMBER * float(self.track.length) / (2 * np.pi))
         # the coupled run's wheelset arrays, contact frames and contact law: assemble on a short ring of
         # the same track (they do not depend on its length; the dense track matrices of a long ring are
-        # not needed here); the track's own modes, pads and residual enter below
-        short = self.track if self.track.n_bays <= SHORT_RING else build_track(
-            self.track.params.replace(n_bays=MIN_BAYS))
-        self.system = s = assemble(self.wheelset_model, short, params)
+        # not needed here); the track's own modes, pads and residual enter below. ``reuse``: another
+        # GrowthModel of the same wheelset, parameters and track type (not length) to take these from.
+        if reuse is not None:
+            self.system = s = reuse.system
+            short_length = None
+        else:
+            short = self.track if self.track.n_bays <= SHORT_RING else ring_like(self.track, MIN_BAYS)
+            self.system = s = assemble(self.wheelset_model, short, params)
+            short_length = float(short.length)
         self.res_nn = np.array([float(np.array([fr.ny, fr.nz]) @ self.track.residual_flexibility(fr.e, fr.e)
                                       @ np.array([fr.ny, fr.nz])) for fr in s.frames])
         self.moving_track = build_moving_track(self.track, s.frames, s.rail.h_head, s.rail.h_c)
-        self.wheel = WheelsetReceptance(s, wheelset_matrices(self.wheelset_model, params).system)
-        state = static_equilibrium(s, RailProfile(float(short.length), np.zeros((2, 8))))
-        self.q_static = np.asarray(state[0], float)     # (qw, qt, N, ...): indexed, not unpacked
-        self.N0 = np.asarray(state[2], float)           # statically determinate: any ring length
+        if reuse is not None:
+            self.wheel, self.q_static, self.N0 = reuse.wheel, reuse.q_static, reuse.N0
+        else:
+            self.wheel = WheelsetReceptance(s, wheelset_matrices(self.wheelset_model, params).system)
+            state = static_equilibrium(s, RailProfile(short_length, np.zeros((2, 8))))
+            self.q_static = np.asarray(state[0], float)     # (qw, qt, N, ...): indexed, not unpacked
+            self.N0 = np.asarray(state[2], float)           # statically determinate: any ring length
         self.delta0 = np.array([s.contact.law.penetration(n) for n in self.N0])
         self.y_nodes = np.linspace(-params.wear_half_width, params.wear_half_width, params.wear_ny)
         self._fields = s.contact.allocate()
@@ -341,6 +349,8 @@ def growth_map(speeds, wavelengths, params=None, track_params=None, bays=None, w
     tp = track_params or TrackParameters()
     default = bays is None
     n = DEFAULT_BAYS if default else int(bays)
+    if not MIN_BAYS <= n <= MAX_BAYS:
+        raise InputError(f"bays = {n} is outside the valid range [{MIN_BAYS}, {MAX_BAYS}]")
     model = GrowthModel(params, track=build_track(tp.replace(n_bays=n)), wheelset_model=wheelset_model,
                         sidebands=sidebands)
     result = model.map(speeds, wavelengths)
@@ -353,8 +363,8 @@ def growth_map(speeds, wavelengths, params=None, track_params=None, bays=None, w
         lam = np.asarray(wavelengths, float)
         iv = np.unique(np.linspace(0, v.size - 1, min(check_points[0], v.size)).round().astype(int))
         il = np.unique(np.linspace(0, lam.size - 1, min(check_points[1], lam.size)).round().astype(int))
-        ref = GrowthModel(model.params, track=build_track(tp.replace(n_bays=2 * n)), wheelset_model=wheelset_model,
-                          sidebands=sidebands)
+        ref = GrowthModel(model.params, track=ring_like(model.track, 2 * n), wheelset_model=model.wheelset_model,
+                          sidebands=sidebands, reuse=model)
         chk = ref.map(v[iv], lam[il]).growth_rate_per_passage
         mine = result.growth_rate_per_passage[np.ix_(iv, il)]
         scale = max(float(np.abs(result.growth_rate_per_passage).max()), 1e-300)
@@ -363,3 +373,13 @@ def growth_map(speeds, wavelengths, params=None, track_params=None, bays=None, w
     else:
         info["default_ring"] = False
     return result.replace(info=info)
+
+
+def ring_like(track, n_bays: int):
+    """The same track (rails, pads, sleepers, truncation) as a ring of ``n_bays`` bays; the sleeper's
+    FE modes are reused (they do not depend on the ring)."""
+    import dataclasses
+
+    from corrcore.track.rail import rail_modes
+    p = track.params.replace(n_bays=int(n_bays))
+    return dataclasses.replace(track, params=p, rail=rail_modes(p.rail, p.cyclic_length, p.rail_max_frequency_hz))
