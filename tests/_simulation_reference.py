@@ -10,7 +10,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G
-from corrcore.simulation._kernels import CREEP_TOL, MAX_CREEP_CALLS
+from corrcore.simulation._creep_kernels import CREEP_TOL, NEWTON_CALLS
 from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21,
                                         MEM_J22, MEM_MZ, MEM_N)
 from corrcore.track.rail import railhead_rows
@@ -79,7 +79,7 @@ def reference_steps(stepper, n_steps):
             F = 2 * Fp - prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE]]             # extrapolated start
             J = prev[c, JAC].reshape(2, 2)           # dF/dw carried over, Broyden-updated
             w_old = f_old = None
-            for it in range(MAX_CREEP_CALLS):
+            for it in range(NEWTON_CALLS):
                 w = s0 + h * M2 @ (F - Fp)
                 res = s.contact.evaluate(delta[c], w[0] / V, w[1] / V, phi, V)
                 f = np.array([res.fx, res.fy])

@@ -118,3 +118,34 @@ def test_time_loop_matches_slow_reference(small_stepper_factory, journal_mass):
     np.testing.assert_allclose(st.state.qt, qt_ref, rtol=0, atol=1e-8 * np.abs(qt_ref).max())
     np.testing.assert_allclose(rec[:, :, [KN.REC_N, KN.REC_FX, KN.REC_FY, KN.REC_MZ]], rec_ref, rtol=1e-7, atol=1e-6)
     assert np.abs(rec_ref[:, :, 1]).max() > 10.0        # the creep forces were exercised
+
+
+def test_creep_solve_converges_where_newton_cycles():
+    """An impact step (1 mm roughness at 40 km/h, dt = 2e-5 s, N = 57 kN): h M times the creep
+    stiffness is ~ 20, g(F) = F - f(w(F)) is step-like and Newton / Broyden cycles between the two
+    saturated sides; the bracketed sweeps find the root. Checked: F = f(w(F)) to CREEP_TOL N at the
+    returned forces' own creep velocity, and inside the traction bound."""
+    from corrcore.contact import WheelRailContact
+    from corrcore.simulation import _creep_kernels as CK
+    from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12,
+                                            MEM_J21, MEM_J22, N_MEMORY)
+    contact = WheelRailContact()
+    law = contact.constants()
+    speed, h = 40 / 3.6, 1e-5
+    creep = (0.01968211318191961, 0.032597378295536696, -0.033919347559327614)        # s1, s2 (m/s), phi (1/m)
+    mobility = (0.049062497865973755, 0.0, 1.1386431972444855)                         # 1/kg
+    delta = 6.898712935761049e-05
+    memory = np.zeros(N_MEMORY)
+    memory[[MEM_FX, MEM_FY, MEM_FX_BEFORE, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21, MEM_J22]] = [
+        -1182.1099017405377, -10831.06187071745, -358.09200662495994, -5812.40774808273, -57545.82337978164,
+        10308.516731040181, 6274.706371043528, -1152.6093339283518]
+    f_last = (memory[MEM_FX], memory[MEM_FY])
+    a, b, fx, fy, mz, xi, eta, calls = CK.creep_forces(creep, h, mobility, speed, delta, law, memory.copy(),
+                                                       tuple(contact.allocate()))
+    assert calls > CK.NEWTON_CALLS                        # the bracketed solve was needed
+    # the creep velocity of the returned forces, from (xi, eta): w = s + h M (F - F_last) solved for F
+    M = np.array([[mobility[0], mobility[1]], [mobility[1], mobility[2]]])
+    F = np.asarray(f_last) + np.linalg.solve(h * M, np.array([xi, eta]) * speed - np.array(creep[:2]))
+    n = contact.law.normal_force(delta)
+    assert abs(F[0] - fx) + abs(F[1] - fy) <= CK.CREEP_TOL * n
+    assert np.hypot(fx, fy) <= 0.3 * n * (1 + 1e-9)

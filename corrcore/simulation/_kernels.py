@@ -15,7 +15,7 @@ Contact forces at t_n come from Hertz (with the track's residual flexibility in 
 Newton per step) and FASTSIM (:func:`corrcore.contact._kernels.contact_step`). The creep velocities
 use this step's accelerations (springs at q_n, the normal forces of both contacts, the other
 contact's and the spin moment's last values), and this contact's creep forces implicitly
-(:func:`creep_forces`): an explicit creep force is unstable on the railhead's light torsion modes,
+(:func:`corrcore.simulation._creep_kernels.creep_forces`): an explicit creep force is unstable on the railhead's light torsion modes,
 and creep velocities from the last step's accelerations (v_n*) are unstable for dt >~ 2e-5 s once
 the creep damping is strong (low speed) - the mean of the half-step velocities is stable up to the
 leapfrog's own limit dt < 2 / omega_max. Archard wear is deposited with
@@ -30,16 +30,14 @@ import math
 import numpy as np
 from numba import njit
 
-from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, archard_deposit, contact_step
-from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21,
-                                        MEM_J22, MEM_MZ, MEM_N, StepArrays)
+from corrcore.contact._kernels import I_CFORCE, archard_deposit
+from corrcore.simulation._creep_kernels import creep_forces
+from corrcore.simulation.arrays import MEM_FX, MEM_FY, MEM_MZ, MEM_N, StepArrays
 from corrcore.track._kernels import railhead_rows
 
 # columns of the per-step record of each contact
 REC_N, REC_FX, REC_FY, REC_MZ, REC_XI, REC_ETA, REC_PHI, REC_DELTA, REC_A, REC_B, REC_X, REC_CALLS = range(12)
 N_REC = 12
-MAX_CREEP_CALLS = 20
-CREEP_TOL = 1e-6    # |F - f(w(F))|_1 <= CREEP_TOL * N: 0.1 N at 100 kN
 
 
 @njit(cache=True, nogil=True)
@@ -135,107 +133,6 @@ def wheelset_accel(wheelset, q, v, out):
         for j in range(n):
             acc -= D[i, j] * v[j] + K[i, j] * q[j]
         out[i] = acc
-
-
-@njit(cache=True, nogil=True)
-def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
-    """Implicit creep forces of one contact: (a, b, Fx, Fy, Mz, xi, eta, FASTSIM calls).
-
-    creep = (s1, s2, phi): creep velocities at t_n along (e_x, t2), m/s, with the last step's creep
-    forces F_last, and the spin, 1/m; mobility = (m11, m12, m22) of the contact point in those
-    directions (M = Phi_c M^-1 Phi_c^T + R R^T); h = dt / 2. The creep velocity with this step's
-    forces F is w = creep + h M (F - F_last): the contact-point velocity at t_n is the mean of the
-    half-step velocities, v_{n-1/2} + h a_n (implicit, as Newmark gamma = 1/2 for damping: stable
-    for every creep damping up to the leapfrog's own limit; the explicit creep force is unstable,
-    its damping G a b C22 / V ~ 2e5 N s/m on the railhead's light torsion modes exceeding 2 / dt).
-    Solved by Newton with a Broyden-updated Jacobian. ``memory`` (N_MEMORY,) is this contact's row of
-    RunState.contact_memory (F_before and the Jacobian are updated here); ``fields`` its FASTSIM fields.
-    """
-    s1, s2, phi = creep
-    m11, m12, m22 = mobility
-    (fx_el, fy_el, area, tx, ty, pz, sx, sy) = fields
-    f1p = memory[MEM_FX]
-    f2p = memory[MEM_FY]
-    # initial guess: linear extrapolation of the last two steps
-    F1 = 2.0 * f1p - memory[MEM_FX_BEFORE]
-    F2 = 2.0 * f2p - memory[MEM_FY_BEFORE]
-    a = 0.0
-    b = 0.0
-    fx = 0.0
-    fy = 0.0
-    mz = 0.0
-    xi = 0.0
-    eta = 0.0
-    # J = dF/dw (N per m/s), carried over from the last step and Broyden-updated
-    j11 = memory[MEM_J11]
-    j12 = memory[MEM_J12]
-    j21 = memory[MEM_J21]
-    j22 = memory[MEM_J22]
-    w1o = 0.0
-    w2o = 0.0
-    f1o = 0.0
-    f2o = 0.0
-    calls = 0
-    for it in range(MAX_CREEP_CALLS):
-        calls += 1
-        d1 = F1 - f1p
-        d2 = F2 - f2p
-        w1 = s1 + h * (m11 * d1 + m12 * d2)
-        w2 = s2 + h * (m12 * d1 + m22 * d2)
-        xi = w1 / speed
-        eta = w2 / speed
-        n_out, a, b, fx, fy, mz = contact_step(delta, xi, eta, phi, law, fx_el, fy_el, area, tx, ty, pz, sx, sy)
-        g1 = F1 - fx
-        g2 = F2 - fy
-        if n_out <= 0.0 or abs(g1) + abs(g2) <= CREEP_TOL * n_out:
-            break
-        if it > 0:      # Broyden update of J from the secant of this step's last two calls
-            dw1 = w1 - w1o
-            dw2 = w2 - w2o
-            nn = dw1 * dw1 + dw2 * dw2
-            if nn > 0.0:
-                r1 = (fx - f1o) - (j11 * dw1 + j12 * dw2)
-                r2 = (fy - f2o) - (j21 * dw1 + j22 * dw2)
-                j11 += r1 * dw1 / nn
-                j12 += r1 * dw2 / nn
-                j21 += r2 * dw1 / nn
-                j22 += r2 * dw2 / nn
-        if j11 >= 0.0 or j22 >= 0.0 or it == 0 and j11 == 0.0:
-            # (re)start from the secant creep stiffness: linear theory scaled by the saturation
-            gab = law[I_G] * a * b / speed
-            k1 = gab * law[I_C11]
-            k2 = gab * law[I_C22]
-            lin = math.sqrt((k1 * w1) ** 2 + (k2 * w2) ** 2)
-            kappa = 1.0
-            if lin > 0.0:
-                kappa = min(1.0, math.sqrt(fx * fx + fy * fy) / lin)
-            j11 = -kappa * k1
-            j12 = 0.0
-            j21 = 0.0
-            j22 = -kappa * k2
-        w1o = w1
-        w2o = w2
-        f1o = fx
-        f2o = fy
-        # Newton on g(F) = F - f(w(F)):  (I - J h M) dF = -g
-        h11 = 1.0 - h * (j11 * m11 + j12 * m12)
-        h12 = -h * (j11 * m12 + j12 * m22)
-        h21 = -h * (j21 * m11 + j22 * m12)
-        h22 = 1.0 - h * (j21 * m12 + j22 * m22)
-        det = h11 * h22 - h12 * h21
-        if abs(det) < 1e-12:
-            F1 = fx
-            F2 = fy
-            continue
-        F1 -= (h22 * g1 - h12 * g2) / det
-        F2 -= (-h21 * g1 + h11 * g2) / det
-    memory[MEM_FX_BEFORE] = f1p
-    memory[MEM_FY_BEFORE] = f2p
-    memory[MEM_J11] = j11
-    memory[MEM_J12] = j12
-    memory[MEM_J21] = j21
-    memory[MEM_J22] = j22
-    return a, b, fx, fy, mz, xi, eta, calls
 
 
 @njit(cache=True, nogil=True)

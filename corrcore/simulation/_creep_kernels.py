@@ -1,0 +1,199 @@
+"""Numba kernels of the implicit creep forces of one contact (the time loop's inner solve).
+
+F = f(w(F)): the creep forces F (longitudinal, lateral; on the wheel) are FASTSIM's f at the creep
+velocity w = s + h M (F - F_last) (:func:`creep_forces`, called by
+:func:`corrcore.simulation._kernels.contact_forces`): Newton with a Broyden-updated Jacobian, and
+where that does not converge a bracketed solve (:func:`creep_forces_bracketed`).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, I_MU, contact_step, hertz_normal_force
+from corrcore.simulation.arrays import MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21, MEM_J22
+
+CREEP_TOL = 1e-6    # |F - f(w(F))|_1 <= CREEP_TOL * N: 0.1 N at 100 kN
+NEWTON_CALLS = 12   # FASTSIM calls of the Newton / Broyden creep solve before the bracketed one
+BRACKET_SWEEPS = 6  # component sweeps of the bracketed creep solve ...
+BRACKET_CALLS = 16  # ... and FASTSIM calls per component and sweep
+MAX_CREEP_CALLS = NEWTON_CALLS + BRACKET_SWEEPS * 2 * BRACKET_CALLS
+
+
+@njit(cache=True, nogil=True)
+def creep_call(F1, F2, creep, h, mobility, f_last, speed, delta, law, fields):
+    """FASTSIM at the creep velocity w = creep + h M (F - F_last) of the creep forces F = (F1, F2):
+    (n, a, b, fx, fy, mz, xi, eta, w1, w2) (see :func:`creep_forces`)."""
+    s1, s2, phi = creep
+    m11, m12, m22 = mobility
+    d1 = F1 - f_last[0]
+    d2 = F2 - f_last[1]
+    w1 = s1 + h * (m11 * d1 + m12 * d2)
+    w2 = s2 + h * (m12 * d1 + m22 * d2)
+    (fx_el, fy_el, area, tx, ty, pz, sx, sy) = fields
+    n, a, b, fx, fy, mz = contact_step(delta, w1 / speed, w2 / speed, phi, law, fx_el, fy_el, area, tx, ty, pz, sx, sy)
+    return n, a, b, fx, fy, mz, w1 / speed, w2 / speed, w1, w2
+
+
+@njit(cache=True, nogil=True)
+def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
+    """Implicit creep forces of one contact: (a, b, Fx, Fy, Mz, xi, eta, FASTSIM calls).
+
+    creep = (s1, s2, phi): creep velocities at t_n along (e_x, t2), m/s, with the last step's creep
+    forces F_last, and the spin, 1/m; mobility = (m11, m12, m22) of the contact point in those
+    directions (M = Phi_c M^-1 Phi_c^T + R R^T); h = dt / 2. The creep velocity with this step's
+    forces F is w = creep + h M (F - F_last): the contact-point velocity at t_n is the mean of the
+    half-step velocities, v_{n-1/2} + h a_n (implicit, as Newmark gamma = 1/2 for damping: stable
+    for every creep damping up to the leapfrog's own limit; the explicit creep force is unstable,
+    its damping G a b C22 / V ~ 2e5 N s/m on the railhead's light torsion modes exceeding 2 / dt).
+    Solved for F = f(w(F)) by Newton with a Broyden-updated Jacobian from the extrapolation of the
+    last two steps (kept inside the traction bound |F| <= mu N); where that has not converged in
+    NEWTON_CALLS (impacts: h M times the creep stiffness ~ 20, a step-like g(F)), by
+    :func:`creep_forces_bracketed`. ``memory`` (N_MEMORY,) is this contact's row of
+    RunState.contact_memory (F_before and the Jacobian are updated here); ``fields`` its FASTSIM fields.
+    """
+    m11, m12, m22 = mobility
+    f1p = memory[MEM_FX]
+    f2p = memory[MEM_FY]
+    f_last = (f1p, f2p)
+    # initial guess: linear extrapolation of the last two steps, inside the traction bound
+    F1 = 2.0 * f1p - memory[MEM_FX_BEFORE]
+    F2 = 2.0 * f2p - memory[MEM_FY_BEFORE]
+    bound = law[I_MU] * hertz_normal_force(delta, law[I_CFORCE])
+    size = math.sqrt(F1 * F1 + F2 * F2)
+    if size > bound:
+        F1 *= bound / size
+        F2 *= bound / size
+    a = 0.0
+    b = 0.0
+    fx = 0.0
+    fy = 0.0
+    mz = 0.0
+    xi = 0.0
+    eta = 0.0
+    # J = dF/dw (N per m/s), carried over from the last step and Broyden-updated
+    j11 = memory[MEM_J11]
+    j12 = memory[MEM_J12]
+    j21 = memory[MEM_J21]
+    j22 = memory[MEM_J22]
+    w1o = 0.0
+    w2o = 0.0
+    f1o = 0.0
+    f2o = 0.0
+    calls = 0
+    converged = False
+    for it in range(NEWTON_CALLS):
+        calls += 1
+        n_out, a, b, fx, fy, mz, xi, eta, w1, w2 = creep_call(F1, F2, creep, h, mobility, f_last, speed, delta, law,
+                                                                fields)
+        g1 = F1 - fx
+        g2 = F2 - fy
+        if n_out <= 0.0 or abs(g1) + abs(g2) <= CREEP_TOL * n_out:
+            converged = True
+            break
+        if it > 0:      # Broyden update of J from the secant of this step's last two calls
+            dw1 = w1 - w1o
+            dw2 = w2 - w2o
+            nn = dw1 * dw1 + dw2 * dw2
+            if nn > 0.0:
+                r1 = (fx - f1o) - (j11 * dw1 + j12 * dw2)
+                r2 = (fy - f2o) - (j21 * dw1 + j22 * dw2)
+                j11 += r1 * dw1 / nn
+                j12 += r1 * dw2 / nn
+                j21 += r2 * dw1 / nn
+                j22 += r2 * dw2 / nn
+        if j11 >= 0.0 or j22 >= 0.0 or it == 0 and j11 == 0.0:
+            # (re)start from the secant creep stiffness: linear theory scaled by the saturation
+            gab = law[I_G] * a * b / speed
+            k1 = gab * law[I_C11]
+            k2 = gab * law[I_C22]
+            lin = math.sqrt((k1 * w1) ** 2 + (k2 * w2) ** 2)
+            kappa = 1.0
+            if lin > 0.0:
+                kappa = min(1.0, math.sqrt(fx * fx + fy * fy) / lin)
+            j11 = -kappa * k1
+            j12 = 0.0
+            j21 = 0.0
+            j22 = -kappa * k2
+        w1o = w1
+        w2o = w2
+        f1o = fx
+        f2o = fy
+        # Newton on g(F) = F - f(w(F)):  (I - J h M) dF = -g
+        h11 = 1.0 - h * (j11 * m11 + j12 * m12)
+        h12 = -h * (j11 * m12 + j12 * m22)
+        h21 = -h * (j21 * m11 + j22 * m12)
+        h22 = 1.0 - h * (j21 * m12 + j22 * m22)
+        det = h11 * h22 - h12 * h21
+        if abs(det) < 1e-12:
+            F1 = fx
+            F2 = fy
+            continue
+        F1 -= (h22 * g1 - h12 * g2) / det
+        F2 -= (-h21 * g1 + h11 * g2) / det
+    if not converged:
+        F1, F2, more, a, b, fx, fy, mz, xi, eta = creep_forces_bracketed(F1, F2, bound, creep, h, mobility, f_last,
+                                                                          speed, delta, law, fields)
+        calls += more
+    memory[MEM_FX_BEFORE] = f1p
+    memory[MEM_FY_BEFORE] = f2p
+    memory[MEM_J11] = j11
+    memory[MEM_J12] = j12
+    memory[MEM_J21] = j21
+    memory[MEM_J22] = j22
+    return a, b, fx, fy, mz, xi, eta, calls
+
+
+@njit(cache=True, nogil=True)
+def creep_forces_bracketed(F1, F2, bound, creep, h, mobility, f_last, speed, delta, law, fields):
+    """The root of g(F) = F - f(w(F)) by sweeps over the two components (lateral first), each by the
+    Illinois variant of regula falsi between -B and B (B = 1.01 mu N + 1 N: g_i < 0 below, > 0
+    above, since |f| <= mu N and g_i increases with F_i): slower than Newton, but it cannot cycle
+    between the saturated sides of a step-like g. Returns (F1, F2, calls, a, b, fx, fy, mz, xi, eta)
+    of the last call (at the returned F)."""
+    B = 1.01 * bound + 1.0
+    calls = 0
+    n = 0.0
+    a = 0.0
+    b = 0.0
+    fx = 0.0
+    fy = 0.0
+    mz = 0.0
+    xi = 0.0
+    eta = 0.0
+    for sweep in range(BRACKET_SWEEPS):
+        for i in (1, 0):
+            lo = -B
+            hi = B
+            g_lo = -B           # estimates (f_i ~ 0 at the ends): the first point is F_i = 0
+            g_hi = B
+            side = 0
+            for k in range(BRACKET_CALLS):
+                x = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+                if i == 0:
+                    F1 = x
+                else:
+                    F2 = x
+                n, a, b, fx, fy, mz, xi, eta, w1, w2 = creep_call(F1, F2, creep, h, mobility, f_last, speed, delta,
+                                                                  law, fields)
+                calls += 1
+                gx = x - (fx if i == 0 else fy)
+                if n <= 0.0 or abs(gx) <= 0.25 * CREEP_TOL * n:
+                    break
+                if gx < 0.0:
+                    lo = x
+                    g_lo = gx
+                    if side == -1:
+                        g_hi *= 0.5
+                    side = -1
+                else:
+                    hi = x
+                    g_hi = gx
+                    if side == 1:
+                        g_lo *= 0.5
+                    side = 1
+        if n <= 0.0 or abs(F1 - fx) + abs(F2 - fy) <= CREEP_TOL * n:
+            break
+    return F1, F2, calls, a, b, fx, fy, mz, xi, eta
