@@ -31,10 +31,10 @@ def run():
         model = GrowthModel(SimulationParameters(), bays, wheelset_model=ws)
         yield f"growth model build, {label}", time.perf_counter() - t0, "s"
         model.map(v[:2], WAVELENGTHS[:3])                    # compile / load the numba cache
-        yield f"growth map 61 x 121 after build, {label}", best_of(lambda: model.map(v, WAVELENGTHS), 3), "s"
+        yield f"growth map 61 x 121 after build, {label}", best_of(lambda m=model: m.map(v, WAVELENGTHS), 3), "s"
         u0 = model.steady_state(v[30])
         lin = model.linearise(u0, 2 * np.pi / WAVELENGTHS)
-        one = best_of(lambda: model.solve(v[30], WAVELENGTHS, lin=lin, u0=u0), 3)
+        one = best_of(lambda m=model, li=lin, u=u0: m.solve(v[30], WAVELENGTHS, lin=li, u0=u), 3)
         yield f"growth one speed x 121 wavelengths (Hill system, one thread), {label}", one * 1e3, "ms"
 
     cmd = [sys.executable, "-m", "corrcore.cli", "growth", "--speeds-kmh", "100:250:61",

@@ -41,7 +41,7 @@ POINTS = [
 ]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def growth_model(bays):
     from corrcore.growth import GrowthModel
     from corrcore.simulation.parameters import SimulationParameters

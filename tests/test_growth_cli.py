@@ -60,7 +60,8 @@ def test_text_output(capsys):
     (["--speeds-kmh", "100:250:5", "--wavelengths-m", "0.04:0.2:5", "--sidebands", "9"], "--sidebands"),
     (["--speeds-kmh", "100:250:1000", "--wavelengths-m", "0.04:0.2:2000"], "estimated"),
     (["--speeds-kmh", "100:500:5", "--wavelengths-m", "0.02:0.2:5"], "modal truncation"),
-    (["--speeds-kmh", "100:250:5", "--wavelengths-m", "0.04:0.2:5", "--params", "/nonexistent.json"], "parameters file"),
+    (["--speeds-kmh", "100:250:5", "--wavelengths-m", "0.04:0.2:5", "--params", "/nonexistent.json"],
+     "parameters file"),
     (["--speeds-kmh", "100:250:5", "--wavelengths-m", "0.04:0.2:5", "--geometry", "/nonexistent.json"], "nonexistent"),
 ])
 def test_bad_input_is_one_line_exit_2(args, words, capsys):

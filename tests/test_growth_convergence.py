@@ -14,7 +14,7 @@ SPEEDS = np.array([100.0, 140.0, 180.0, 220.0, 250.0]) / 3.6
 LAMS = np.linspace(0.04, 0.2, 41)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def growth(bays):
     from corrcore.simulation.parameters import SimulationParameters
     from corrcore.wheelset import load_model

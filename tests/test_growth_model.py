@@ -16,7 +16,7 @@ LAMS = np.linspace(0.04, 0.2, 25)
 SPEEDS = np.array([110.0, 150.0, 190.0, 240.0]) / 3.6
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def model(n_bays=11, **kw):
     from corrcore.simulation.parameters import SimulationParameters
     from corrcore.wheelset import load_model
@@ -153,8 +153,9 @@ def test_map_equals_per_speed_solutions_and_is_vectorised_over_threads():
 
 def test_result_save_load_and_json(tmp_path):
     res = model().map(SPEEDS[:2], LAMS[:3])
-    with pytest.raises(Exception):
-        res.info = {}                                        # frozen
+    import dataclasses
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        res.info = {}
     path = tmp_path / "map.npz"
     res.save(path)
     back = GrowthResult.load(path)

@@ -8,11 +8,10 @@ import functools
 import numpy as np
 import pytest
 
-from corrcore.growth.moving_track import (MIRROR, MIRROR_OUT, build_moving_track, hill, sleeper_parity_basis,
-                                          two_rail)
+from corrcore.growth.moving_track import MIRROR, MIRROR_OUT, build_moving_track, hill, sleeper_parity_basis, two_rail
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def small_system(n_bays=8, fmax=1500.0):
     """A coupled system on a short, coarsely truncated ring (brute force stays cheap)."""
     from corrcore.simulation.coupled import assemble

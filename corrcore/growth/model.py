@@ -205,7 +205,6 @@ class GrowthModel:
     def solve(self, speed: float, wavelengths, lin=None, u0=None, eigen=None) -> SpeedSolution:
         """Solve (1) at ``speed`` (m/s) for every wavelength (m); ``lin`` the contact linearisation
         (default: at this speed's operating point); ``eigen`` the wheelset's modes at this speed."""
-        s = self.system
         lam = np.atleast_1d(np.asarray(wavelengths, float))
         k = 2 * np.pi / lam
         w = speed * k
@@ -319,12 +318,13 @@ class GrowthModel:
         forces = np.array([sol.forces[:, 0, [1, 0, 2]] for sol in sols])
         creep = np.array([sol.creepages[:, 0, 1:] for sol in sols])
         info = self.describe()
-        info["unstable_speeds_m_s"] = [float(sol.speed) for sol in sols if sol.unstable]
-        if info["unstable_speeds_m_s"]:
+        bad = [float(sol.speed) for sol in sols if sol.unstable]
+        info["unstable_speeds_m_s"] = bad
+        if bad:
             import warnings
-            warnings.warn(f"the wheelset has a growing mode at {len(info['unstable_speeds_m_s'])} of the speeds "
-                          f"({min(info['unstable_speeds_m_s']) * 3.6:.0f} - {max(info['unstable_speeds_m_s']) * 3.6:.0f} "
-                          "km/h; the paper's form of eq. 39 without stress stiffening?): the growth there is not meaningful")
+            warnings.warn(f"the wheelset has a growing mode at {len(bad)} of the speeds ({min(bad) * 3.6:.0f} - "
+                          f"{max(bad) * 3.6:.0f} km/h; the paper's form of eq. 39 without stress stiffening?): "
+                          "the growth there is not meaningful", stacklevel=2)
         return GrowthResult.from_wear(v, lam, [sol.band[:, 0] for sol in sols], [sol.peak[:, 0] for sol in sols],
                                       forces, creep, steady, info)
 
@@ -332,7 +332,8 @@ class GrowthModel:
         p = self.params
         return {"track": "ring", "track_description": f"the ring of {self.n_bays} sleeper bays",
                 "n_bays": self.n_bays, "cyclic_length_m": float(self.track.length),
-                "sidebands": self.sidebands, "sideband_band": self.band, "pad_harmonic_limit": self.p_pad, "wheelset_model": p.wheelset_model,
+                "sidebands": self.sidebands, "sideband_band": self.band, "pad_harmonic_limit": self.p_pad,
+                "wheelset_model": p.wheelset_model,
                 "stress_stiffening": bool(p.stress_stiffening), "mirror_symmetric": self.symmetric,
                 "wheelset_damping_ratio": p.wheelset_damping_ratio, "conicity": p.conicity,
                 "rail_max_frequency_hz": p.rail_max_frequency_hz}

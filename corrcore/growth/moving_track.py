@@ -217,7 +217,8 @@ def build_moving_track(track, frames, h_head: float, h_c: float) -> MovingTrack:
     p_rows = np.array([int(not nonzero[p == q][:, [0, 3]].any()) for q in range(-P, P + 1)], np.int64)
     return MovingTrack(N, float(track.length), float(track.spacing), P, p,
                        np.array([c[1] for c in coords]), np.array([c[2] for c in coords]), foot, rho,
-                       p_start, p_rows, order, block_start, poles, residues, np.asarray(kp, float), np.asarray(cp, float),
+                       p_start, p_rows, order, block_start, poles, residues, np.asarray(kp, float),
+                       np.asarray(cp, float),
                        np.ascontiguousarray(foot[:, :, None] * rho.conj()[:, None, :]),
                        np.ascontiguousarray(rho[:, :, None] * foot[:, None, :]),
                        np.ascontiguousarray(rho[:, :, None] * rho.conj()[:, None, :]))

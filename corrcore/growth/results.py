@@ -72,8 +72,8 @@ class GrowthResult:
             out[name] = getattr(self, name).tolist()
         for name, labels in (("forces", FORCE_NAMES), ("creepages", CREEPAGE_NAMES)):
             arr = getattr(self, name)
-            out[name] = {lab: {"abs": np.abs(arr[..., i]).tolist(), "phase_deg": np.degrees(np.angle(arr[..., i])).tolist()}
-                         for i, lab in enumerate(labels)}
+            out[name] = {lab: {"abs": np.abs(arr[..., i]).tolist(),
+                               "phase_deg": np.degrees(np.angle(arr[..., i])).tolist()} for i, lab in enumerate(labels)}
         out["steady_state"] = {lab: self.steady_state[:, i].tolist() for i, lab in enumerate(STEADY_NAMES)}
         out.update(self.info)
         return out
