@@ -13,6 +13,11 @@ import tempfile
 import time
 
 import numpy as np
+from numba import njit
+
+from corrcore.contact._kernels import contact_step
+from corrcore.simulation import _kernels as KN
+from corrcore.track._kernels import railhead_rows
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from _timing import best_of  # noqa: E402
@@ -36,8 +41,53 @@ def _cold_seconds(empty_numba_cache: bool) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+@njit(cache=True)
+def _repeat_track(track, q, v, m):
+    from_kernel = np.zeros(q.size)
+    work = np.empty(track.B.indptr.size - 1)
+    for _ in range(m):
+        KN.track_accel(track, q, v, work, from_kernel)
+    return from_kernel[0]
+
+
+@njit(cache=True)
+def _repeat_wheelset(wheelset, q, v, m):
+    out = np.zeros(q.size)
+    for _ in range(m):
+        KN.wheelset_accel(wheelset, q, v, out)
+    return out[0]
+
+
+@njit(cache=True)
+def _repeat_rows(rail, m):
+    out = np.empty((5, rail.wavenumber.size))
+    for i in range(m):
+        railhead_rows(rail, 0.3 + 1e-4 * i, 0.0075, out)
+    return out[0, 0]
+
+
+@njit(cache=True)
+def _repeat_fastsim(law, f, m):
+    acc = 0.0
+    for i in range(m):
+        n, a, b, fx, fy, mz = contact_step(1.0e-4, 1e-4 + 1e-9 * i, 2e-4, -0.05, law, f[0], f[1], f[2], f[3], f[4],
+                                           f[5], f[6], f[7])
+        acc += fx
+    return acc
+
+
+@njit(cache=True)
+def _repeat_wear(stepping, contact, railhead, wear, fields, b, m):
+    f = (fields.element_x[0], fields.element_y[0], fields.element_area[0], fields.traction_x[0],
+         fields.traction_y[0], fields.pressure[0], fields.slip_x[0], fields.slip_y[0])
+    vol = 0.0
+    for i in range(m):
+        d1, d2 = KN.deposit_wear(0, 0.3 + 1e-4 * i, stepping, contact, railhead, wear, f, b)
+        vol += d1
+    return vol
+
+
 def run():
-    from corrcore.simulation import _kernels as KN
     from corrcore.simulation.evolution import evolve
     from corrcore.simulation.integrator import build
     from corrcore.simulation.paper_cases import case_inputs
@@ -64,52 +114,46 @@ def run():
     yield "one passage without recording / wear (time loop only)", t_nowear, "s"
     yield "time step, all included", t_pass / n * 1e6, "us"
 
-    # where the time goes: kernels called from Python in loops (includes ~0.3 us call overhead each)
-    from corrcore.track._kernels import railhead_rows
+    # where the time goes: each kernel repeated m times inside numba (no Python call overhead),
+    # on the state and fields at the end of a realistic stretch of the run
+    from corrcore.simulation.arrays import WearMesh
+    rec, _, _ = st.run(2000)
     s = st.system
     state = st.state
-    m = 2000
-    nt, nw = s.n_track, s.n_wheelset
-    at = np.zeros(nt)
-    work = np.empty(s.track_matrices.B.indptr.size - 1)
+    m = 5000
+    per_step = {
+        "track forces (CSR local + railpad coupling)": lambda: _repeat_track(s.track_matrices, state.qt, state.vt, m),
+        "wheelset forces (dense, 47 modes)": lambda: _repeat_wheelset(st.wheelset, state.qw, state.vw, m),
+        "railhead rows of both wheels": lambda: _repeat_rows(s.rail, 2 * m),
+    }
+    split = {}
+    for name, f in per_step.items():
+        f()
+        split[name] = best_of(f, 3) / m * 1e6
+        yield f"per step: {name}", split[name], "us"
+    fields0 = tuple(a[0] for a in st.fields)
 
-    def track_forces():
-        for _ in range(m):
-            KN.track_accel(s.track_matrices, state.qt, state.vt, work, at)
-    track_forces()
-    yield "per step: track forces (CSR local + railpad coupling)", best_of(track_forces, 3) / m * 1e6, "us"
-    aw = np.zeros(nw)
-
-    def wheelset_forces():
-        for _ in range(m):
-            KN.wheelset_accel(st.wheelset, state.qw, state.vw, aw)
-    wheelset_forces()
-    yield "per step: wheelset forces (dense, 47 modes)", best_of(wheelset_forces, 3) / m * 1e6, "us"
-    rows = np.empty((5, s.n_rail))
-
-    def rail_rows():
-        for i in range(m):
-            railhead_rows(s.rail, 0.3 + 1e-4 * i, 0.0, rows)
-    rail_rows()
-    yield "per step and wheel: railhead rows at the moving contact", best_of(rail_rows, 3) / m * 1e6, "us"
-    from corrcore.contact._kernels import contact_step
-    f = [np.zeros((s.contact.grid[1], s.contact.grid[0])) for _ in range(8)]
-
-    def fastsim_calls():
-        for _ in range(m):
-            contact_step(1.0e-4, 1e-4, 2e-4, -0.05, s.consts, *f)
-    fastsim_calls()
-    t_fs = best_of(fastsim_calls, 3) / m * 1e6
-    yield "per call: Hertz + FASTSIM (48 x 16 grid)", t_fs, "us"
-    rec, _, _ = st.run(2000)
+    def fastsim():
+        return _repeat_fastsim(s.consts, fields0, m)
+    fastsim()
+    t_fs = best_of(fastsim, 3) / m * 1e6
+    yield f"per call: Hertz + FASTSIM ({s.contact.grid[0]} x {s.contact.grid[1]} grid)", t_fs, "us"
     calls = float(rec[:, :, KN.REC_CALLS].mean())
     yield "FASTSIM calls per wheel and step (implicit creep, Newton/Broyden)", calls, "calls"
-    yield "per step: Hertz + FASTSIM, both wheels", 2 * calls * t_fs, "us"
-    yield "rest of the step (contact kinematics, mobility, Newton, state update) by difference", \
-        t_nowear / n * 1e6 - best_of(track_forces, 1) / m * 1e6 - best_of(wheelset_forces, 1) / m * 1e6 \
-        - 2 * best_of(rail_rows, 1) / m * 1e6 - 2 * calls * t_fs, "us"
-    yield "wear deposit (Archard on the rail mesh), per step, both wheels, by difference", \
-        (t_pass - t_nowear) / n * 1e6, "us"
+    split["Hertz + FASTSIM, both wheels"] = 2 * calls * t_fs
+    yield "per step: Hertz + FASTSIM, both wheels", split["Hertz + FASTSIM, both wheels"], "us"
+    nx = st.profile.n
+    mesh = WearMesh(np.zeros((2, nx, params.wear_ny)), s.length / nx, -params.wear_half_width,
+                    2 * params.wear_half_width / (params.wear_ny - 1), params.k_over_h, True)
+    b = float(rec[-1, 0, KN.REC_B])
+
+    def wear():
+        return _repeat_wear(st.stepping, st.contact, st.railhead, mesh, st.fields, b, m)
+    wear()
+    split["wear deposit, both wheels"] = 2 * best_of(wear, 3) / m * 1e6
+    yield "per step: wear deposit (Archard on the rail mesh), both wheels", split["wear deposit, both wheels"], "us"
+    yield "per step: rest (contact kinematics, mobility, Newton, state update), by difference", \
+        t_pass / n * 1e6 - sum(split.values()), "us"
 
     k = 3
     t0 = time.perf_counter()

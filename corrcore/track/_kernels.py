@@ -17,33 +17,54 @@ from numba import njit
 @njit(cache=True, nogil=True)
 def railhead_rows(rail, x, e, out):
     """out (5, n_rail): rows of (u_x, u_y, u_z, theta_y, theta_z) at the railhead point (x, offset e)
-    over one rail's modal coordinates (``rail`` a RailheadModes; corrcore.track.rail, "Rail kinematics")."""
+    over one rail's modal coordinates (``rail`` a RailheadModes; corrcore.track.rail, "Rail kinematics").
+
+    The ring's modes have k = 2 pi n / L: cos(k x), sin(k x) come from one cosine and sine of
+    theta = 2 pi x / L (x reduced to the ring) and the rotation recurrence over n, gathered per mode
+    (round-off ~ n_max x 1e-16, against ~2 us of sines and cosines per call)."""
     h_head = rail.h_head
     h_c = rail.h_c
+    n_max = rail.max_harmonic
+    cos_n = np.empty(n_max + 1)
+    sin_n = np.empty(n_max + 1)
+    f = x / rail.length
+    theta = 2.0 * math.pi * (f - math.floor(f))
+    c1 = math.cos(theta)
+    s1 = math.sin(theta)
+    cos_n[0] = 1.0
+    sin_n[0] = 0.0
+    for n in range(1, n_max + 1):
+        cos_n[n] = cos_n[n - 1] * c1 - sin_n[n - 1] * s1
+        sin_n[n] = sin_n[n - 1] * c1 + cos_n[n - 1] * s1
     for j in range(rail.wavenumber.size):
-        arg = rail.wavenumber[j] * x
-        c = math.cos(arg)
-        s = math.sin(arg)
+        n = rail.harmonic[j]
+        c = cos_n[n]
+        s = sin_n[n]
         if rail.family[j] == 0:
             shape = rail.amplitude[j] * c
             psi = rail.rotation[j] * s
         else:
             shape = rail.amplitude[j] * s
             psi = -rail.rotation[j] * c
-        for r in range(5):
-            out[r, j] = 0.0
         m = rail.motion[j]
         if m == 0:
             out[0, j] = -h_c * psi
+            out[1, j] = 0.0
             out[2, j] = shape
             out[3, j] = -psi
+            out[4, j] = 0.0
         elif m == 1:
             out[0, j] = -e * psi
             out[1, j] = shape
+            out[2, j] = 0.0
+            out[3, j] = 0.0
             out[4, j] = psi
         else:
+            out[0, j] = 0.0
             out[1, j] = -h_head * shape
             out[2, j] = e * shape
+            out[3, j] = 0.0
+            out[4, j] = 0.0
 
 
 @njit(cache=True, nogil=True, fastmath=True)

@@ -284,8 +284,9 @@ class RailheadModes(NamedTuple):
     """One rail's modes as plain arrays for the railhead rows (numba takes this NamedTuple).
 
     wavenumber (rad/m), family (0 cos, 1 sin), amplitude (translation / twist), rotation (Timoshenko
-    psi amplitude), motion (0 vertical, 1 lateral, 2 torsion), harmonic n (k = 2 pi n / length);
-    h_head: running surface above the shear centre, m; h_c: above the neutral axis, m; length: ring, m.
+    psi amplitude), motion (0 vertical, 1 lateral, 2 torsion), harmonic n (k = 2 pi n / length),
+    max_harmonic its largest value; h_head: running surface above the shear centre, m; h_c: above
+    the neutral axis, m; length: ring, m.
     Ordering [vertical | lateral | torsion] as in :class:`RailModes`."""
 
     wavenumber: np.ndarray
@@ -294,6 +295,7 @@ class RailheadModes(NamedTuple):
     rotation: np.ndarray
     motion: np.ndarray
     harmonic: np.ndarray
+    max_harmonic: int
     h_head: float
     h_c: float
     length: float
@@ -309,7 +311,7 @@ def railhead_modes(modes: RailModes) -> RailheadModes:
                          np.ascontiguousarray(np.concatenate([m.rotation for m in ms]), float),
                          np.concatenate([np.full(m.count, i, np.int64) for i, m in enumerate(ms)]),
                          np.concatenate([m.n for m in ms]).astype(np.int64),
-                         float(sec.head_above_shear_centre), float(sec.head_above_neutral_axis),
+                         int(max(int(m.n.max(initial=0)) for m in ms)), float(sec.head_above_shear_centre), float(sec.head_above_neutral_axis),
                          float(ms[0].length))
 
 
