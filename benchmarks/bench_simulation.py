@@ -44,7 +44,7 @@ def _cold_seconds(empty_numba_cache: bool) -> float:
 @njit(cache=True)
 def _repeat_track(track, q, v, m):
     from_kernel = np.zeros(q.size)
-    work = np.empty(track.B.indptr.size - 1)
+    work = KN.pad_work(track)
     for _ in range(m):
         KN.track_accel(track, q, v, work, from_kernel)
     return from_kernel[0]

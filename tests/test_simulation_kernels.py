@@ -86,20 +86,24 @@ def test_profile_height_matches_periodic_interpolation():
             assert KN.profile_height(prof.height, r, prof.length, x) == pytest.approx(float(prof.at(r, x)), abs=1e-15)
 
 
-def test_sparse_track_forces_equal_dense(track3):
-    """K_local (CSR) + B^T (k B q + c B v) == dense K q + C v of the track (1e-10 relative)."""
+@pytest.mark.parametrize("n_bays", [3, 8, 11])
+def test_track_forces_equal_dense(n_bays):
+    """K_local (CSR) + the seat coupling through the ring's DFT == dense K q + C v of the track
+    (1e-10 relative), on rings of odd and even bays (the residue folding)."""
     from corrcore.simulation.arrays import TrackMatrices
-    from corrcore.simulation.coupled import _csr
-    K, C = track3.matrices
-    kp, cp = track3.pad_coefficients()
-    B = track3.seat_operator().reshape(-1, track3.n_dof)
+    from corrcore.simulation.coupled import _csr, seat_coupling
+    from corrcore.track import build_track, table1
+    track = build_track(table1(n_bays, rail_max_frequency_hz=3000.0))
+    K, C = track.matrices
+    kp, cp = track.pad_coefficients()
+    B = track.seat_operator().reshape(-1, track.n_dof)
     kr, cr = np.tile(kp, B.shape[0] // 3), np.tile(cp, B.shape[0] // 3)
     tm = TrackMatrices(K_local=_csr(K - B.T @ (kr[:, None] * B)), C_local=_csr(C - B.T @ (cr[:, None] * B)),
-                       B=_csr(B), pad_stiffness=kr, pad_damping=cr)
+                       pads=seat_coupling(track, kp, cp))
     rng = np.random.default_rng(0)
     q, v = rng.normal(size=K.shape[0]), rng.normal(size=K.shape[0])
     out = np.zeros(K.shape[0])
-    KN.track_accel(tm, q, v, np.empty(B.shape[0]), out)
+    KN.track_accel(tm, q, v, KN.pad_work(tm), out)
     ref = -(K @ q + C @ v)
     np.testing.assert_allclose(out, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
 

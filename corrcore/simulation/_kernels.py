@@ -52,31 +52,77 @@ def csr_matvec_sub(A, x, out):
 
 
 @njit(cache=True, nogil=True)
-def pad_forces_sub(track, q, v, work, out):
-    """out -= B^T (k_pad * (B q) + c_pad * (B v)) of TrackMatrices ``track``."""
-    indptr, indices, data = track.B.indptr, track.B.indices, track.B.data
-    kp, cp = track.pad_stiffness, track.pad_damping
-    for i in range(indptr.size - 1):
-        dq = 0.0
-        dv = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            dq += data[p] * q[indices[p]]
-            dv += data[p] * v[indices[p]]
-        work[i] = kp[i] * dq + cp[i] * dv
-    for i in range(indptr.size - 1):
-        f = work[i]
-        for p in range(indptr[i], indptr[i + 1]):
-            out[indices[p]] -= data[p] * f
+def pad_forces_sub(pads, q, v, work, out):
+    """out -= B^T (k_pad (B q) + c_pad (B v)) of the SeatCoupling ``pads``; work (7, 3, N) scratch."""
+    n_rail = pads.coef.shape[1]
+    n_fold, n_bays = pads.cos_table.shape
+    n_sl = pads.seat_rows.shape[2]
+    cos_t, sin_t = pads.cos_table, pads.sin_table
+    for r in range(2):
+        off = r * n_rail
+        for k in range(4):
+            for p in range(3):
+                for rho in range(n_fold):
+                    work[k, p, rho] = 0.0
+        for m in range(n_rail):              # rail modes summed per residue: cos (0, 2) and sin (1, 3) parts
+            rho = pads.fold[m]
+            qm = q[off + m]
+            vm = v[off + m]
+            k = pads.family[m]
+            for p in range(3):
+                c = pads.coef[p, m]
+                if c != 0.0:
+                    c *= pads.sign[m]
+                    work[k, p, rho] += c * qm
+                    work[2 + k, p, rho] += c * vm
+        for j in range(n_bays):
+            base = pads.sleeper_start + j * n_sl
+            for p in range(3):
+                dq = 0.0
+                dv = 0.0
+                for rho in range(n_fold):
+                    dq += work[0, p, rho] * cos_t[rho, j] + work[1, p, rho] * sin_t[rho, j]
+                    dv += work[2, p, rho] * cos_t[rho, j] + work[3, p, rho] * sin_t[rho, j]
+                for i in range(n_sl):
+                    sr = pads.seat_rows[r, p, i]
+                    dq -= sr * q[base + i]
+                    dv -= sr * v[base + i]
+                f = pads.stiffness[p] * dq + pads.damping[p] * dv
+                work[4, p, j] = f
+                for i in range(n_sl):
+                    out[base + i] += pads.seat_rows[r, p, i] * f
+        for p in range(3):                   # seat forces back onto the residues
+            for rho in range(n_fold):
+                fc = 0.0
+                fs = 0.0
+                for j in range(n_bays):
+                    fc += work[4, p, j] * cos_t[rho, j]
+                    fs += work[4, p, j] * sin_t[rho, j]
+                work[5, p, rho] = fc
+                work[6, p, rho] = fs
+        for m in range(n_rail):
+            rho = pads.fold[m]
+            k = 5 + pads.family[m]
+            acc = 0.0
+            for p in range(3):
+                acc += pads.coef[p, m] * work[k, p, rho]
+            out[off + m] -= pads.sign[m] * acc
+
+
+@njit(cache=True, nogil=True)
+def pad_work(track):
+    """Scratch for :func:`pad_forces_sub`."""
+    return np.empty((7, 3, track.pads.cos_table.shape[1]))
 
 
 @njit(cache=True, nogil=True)
 def track_accel(track, q, v, work, out):
-    """out = -K q - C v of the track (TrackMatrices)."""
+    """out = -K q - C v of the track (TrackMatrices); work: scratch of :func:`pad_forces_sub`."""
     for j in range(out.size):
         out[j] = 0.0
     csr_matvec_sub(track.K_local, q, out)
     csr_matvec_sub(track.C_local, v, out)
-    pad_forces_sub(track, q, v, work, out)
+    pad_forces_sub(track.pads, q, v, work, out)
 
 
 @njit(cache=True, nogil=True)
@@ -325,7 +371,7 @@ def run_steps(n_steps, i_start, stepping, wheelset, track, rail, contact, railhe
     nt = qt.size
     step = StepArrays(qw, np.empty(nw), qt, np.empty(nt), np.empty(nw), np.empty(nt), vw, vt)
     vws, vts, aw, at = step.vw, step.vt, step.aw, step.at
-    work = np.empty(track.B.indptr.size - 1)
+    work = pad_work(track)
     rows = np.empty((2, 5, rail.wavenumber.size))
     one = np.zeros((2, N_REC))
     vol = 0.0

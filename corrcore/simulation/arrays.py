@@ -67,17 +67,42 @@ class CSR(NamedTuple):
     data: np.ndarray
 
 
+class SeatCoupling(NamedTuple):
+    """The railpads B^T (k_pad B q + c_pad B q') through the ring's structure: the seats are at
+    x_j = j d, j < N, and the rail modes at k = 2 pi n / (N d), so a rail mode's value at seat j is
+    cos or sin(2 pi (n mod N) j / N): B q over the rail modes is a DFT of length N of the modes
+    summed per residue (folded to rho = 0 .. N // 2), and so is B^T f (O(n_rail + N^2) per
+    component instead of O(N n_rail)).
+
+    coef (3, n_rail): each rail mode's row in the seat components (vertical, lateral at the foot,
+    twist), without the cos / sin; family (n_rail,) 0 cos, 1 sin; fold (n_rail,) rho; sign (n_rail,)
+    -1 for a sine whose residue folds (n mod N > N / 2), else 1; cos_table, sin_table (N // 2 + 1, N):
+    cos, sin(2 pi rho j / N); seat_rows (2, 3, n_sleeper): the sleeper's seat rows under rail 0 and
+    1 (subtracted: B q is the rail minus the sleeper); sleeper_start: first sleeper coordinate
+    (= 2 n_rail); stiffness, damping (3,): the pads in series with the rail residual (N/m, N s/m,
+    N m/rad, N m s/rad)."""
+
+    coef: np.ndarray
+    family: np.ndarray
+    fold: np.ndarray
+    sign: np.ndarray
+    cos_table: np.ndarray
+    sin_table: np.ndarray
+    seat_rows: np.ndarray
+    sleeper_start: int
+    stiffness: np.ndarray
+    damping: np.ndarray
+
+
 class TrackMatrices(NamedTuple):
     """Track (unit modal mass): q'' = -K_local q - C_local q' - B^T (k_pad B q + c_pad B q') + Q.
 
-    K_local, C_local: block-diagonal parts (rail modes, sleepers); B the rail-seat operator (rows:
-    pad relative motions z, y, twist per rail and sleeper); pad_stiffness, pad_damping per row of B."""
+    K_local, C_local: block-diagonal parts (rail modes, sleepers); pads: the railpad coupling
+    (SeatCoupling; B the rail-seat operator, rows: pad relative motions z, y, twist per rail and sleeper)."""
 
     K_local: CSR
     C_local: CSR
-    B: CSR
-    pad_stiffness: np.ndarray
-    pad_damping: np.ndarray
+    pads: SeatCoupling
 
 
 class ContactConstants(NamedTuple):

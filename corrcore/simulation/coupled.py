@@ -25,7 +25,7 @@ import scipy.sparse
 from corrcore.contact import WheelRailContact
 from corrcore.contact._kernels import I_CFORCE
 from corrcore.errors import InputError
-from corrcore.simulation.arrays import CSR, ContactConstants, TrackMatrices, WheelsetArrays
+from corrcore.simulation.arrays import CSR, ContactConstants, SeatCoupling, TrackMatrices, WheelsetArrays
 from corrcore.simulation.kinematics.creepage import ContactFrame, contact_frame, wheel_rows
 from corrcore.simulation.parameters import SimulationParameters
 from corrcore.track.rail import RailheadModes, railhead_rows
@@ -121,6 +121,30 @@ def _csr(A, rel_tol=1e-13) -> CSR:
     return CSR(m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.astype(float))
 
 
+def seat_coupling(track, stiffness, damping) -> SeatCoupling:
+    """The railpads of ``track`` as a SeatCoupling (pads of stiffness and damping (3,) per seat):
+    the track's seat operator B written through the ring's structure (checked against B in
+    tests/test_simulation_kernels.py)."""
+    from corrcore.track.rail import foot_coefficients
+    modes = track.railhead_modes
+    N = track.n_bays
+    if not (np.allclose(track.sleeper_positions, np.arange(N) * track.length / N)
+            and np.allclose(modes.wavenumber, 2 * np.pi * modes.harmonic / track.length)):
+        raise ValueError("the seat coupling needs N equally spaced seats on the ring and ring harmonics")
+    foot = foot_coefficients(track.rail.section)
+    coef = np.array([[foot[p][m] for m in modes.motion] for p in range(3)]) * modes.amplitude[None, :]
+    residue = np.mod(modes.harmonic, N)
+    folded = residue > N // 2
+    angle = 2 * np.pi * np.arange(N // 2 + 1)[:, None] * np.arange(N)[None, :] / N
+    return SeatCoupling(coef=np.ascontiguousarray(coef), family=np.asarray(modes.family, np.int64),
+                        fold=np.where(folded, N - residue, residue).astype(np.int64),
+                        sign=np.where(folded & (modes.family == 1), -1.0, 1.0),
+                        cos_table=np.cos(angle), sin_table=np.sin(angle),
+                        seat_rows=np.ascontiguousarray(track.sleeper.seat_rows, float),
+                        sleeper_start=int(2 * track.n_rail), stiffness=np.asarray(stiffness, float),
+                        damping=np.asarray(damping, float))
+
+
 def assemble(wheelset_model, track, params: SimulationParameters, damped: bool = True) -> CoupledSystem:
     """Build the coupled system of ``params`` on a wheelset RotatingModel and a TrackModel.
 
@@ -153,9 +177,7 @@ def assemble(wheelset_model, track, params: SimulationParameters, damped: bool =
     K, C = track.matrices
     kp, cp = track.pad_coefficients()
     B = track.seat_operator().reshape(-1, track.n_dof)
-    kp_rows = np.tile(kp, B.shape[0] // 3)
-    cp_rows = np.tile(cp, B.shape[0] // 3) if damped else np.zeros(B.shape[0])
-    K_local = K - B.T @ (kp_rows[:, None] * B)
+    K_local = K - B.T @ (np.tile(kp, B.shape[0] // 3)[:, None] * B)
     C_local = (C - B.T @ (np.tile(cp, B.shape[0] // 3)[:, None] * B)) if damped else np.zeros_like(C)
     res_nn = []
     for fr in frames:
@@ -168,8 +190,8 @@ def assemble(wheelset_model, track, params: SimulationParameters, damped: bool =
         Dw=contiguous(ws.D), Kw=contiguous(ws.K), fw_load=ws.f, Pj=contiguous(ws.Pj),
         suspension_stiffness=ws.suspension_stiffness, Pw=contiguous(np.array(Pw)), Pphi=contiguous(np.array(Pphi)),
         Th=contiguous(np.array(Th)), K_track=K, C_track=C if damped else np.zeros_like(C),
-        track_matrices=TrackMatrices(K_local=_csr(K_local), C_local=_csr(C_local), B=_csr(B),
-                                     pad_stiffness=kp_rows, pad_damping=cp_rows),
+        track_matrices=TrackMatrices(K_local=_csr(K_local), C_local=_csr(C_local),
+                                     pads=seat_coupling(track, kp, cp if damped else np.zeros(3))),
         rail=track.railhead_modes, rail_off=np.array([track.rail_block(0).start, track.rail_block(1).start], np.int64),
         frames=frames, res_nn=np.array(res_nn), contact=contact, consts=contact.constants(),
         length=float(track.length), track=track)
