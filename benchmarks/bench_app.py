@@ -79,9 +79,8 @@ def run():
 
 def _viser_fps(seconds: float = 4.0) -> float:
     """Frame rate of the animation thread with a headless browser connected to the viser server."""
-    from playwright.sync_api import sync_playwright
-
     from _app_server import free_port
+    from playwright.sync_api import sync_playwright
     os.environ["CORRCORE_VISER_PORT"] = str(free_port())
     from corrcore_app import create_app
     from corrcore_app.viewer3d import stop_viser_hub

@@ -13,7 +13,6 @@ import tempfile
 import textwrap
 
 import numpy as np
-
 from _timing import best_of
 
 _COLD = textwrap.dedent("""
@@ -60,8 +59,14 @@ def _per_call(func, calls: int) -> float:
 
 def run():
     from corrcore.contact import RailWearMesh, WheelRailContact
-    from corrcore.contact._kernels import archard_deposit, contact_step, fastsim_kernel, flexibilities
-    from corrcore.contact._kernels import hertz_normal_force, hertz_semi_axes
+    from corrcore.contact._kernels import (
+        archard_deposit,
+        contact_step,
+        fastsim_kernel,
+        flexibilities,
+        hertz_normal_force,
+        hertz_semi_axes,
+    )
 
     model = WheelRailContact()
     consts = model.constants()
@@ -75,7 +80,7 @@ def run():
 
     for label, creep in (("partial slip (1e-3, 5e-4, 0.1)", (1e-3, 5e-4, 0.1)),
                          ("near-linear (1e-5, 0, 0.01)", (1e-5, 0.0, 0.01))):
-        t = _per_call(lambda: fastsim_kernel(c.a, c.b, 1e5, *creep, l1, l2, l3, 0.3, False, *fields), 2000)
+        t = _per_call(lambda creep=creep: fastsim_kernel(c.a, c.b, 1e5, *creep, l1, l2, l3, 0.3, False, *fields), 2000)
         yield f"FASTSIM kernel, grid {nx}x{ny}, {label}", t * 1e6, "us/call"
     t = _per_call(lambda: contact_step(delta, 1e-3, 5e-4, 0.1, consts, *fields), 2000)
     yield f"contact_step (Hertz + FASTSIM), grid {nx}x{ny}", t * 1e6, "us/call"

@@ -7,7 +7,6 @@ import tempfile
 import time
 
 import numpy as np
-
 from _timing import best_of
 
 

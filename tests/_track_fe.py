@@ -3,7 +3,8 @@
 Two finite rails of n_bays sleeper bays with free ends, meshed with 2-node Timoshenko beam elements
 (exact static stiffness with the shear parameter Phi = 12 EI / (kappa G A l^2), Przemieniecki,
 "Theory of matrix structural analysis", 1968; consistent Hermite translational mass,
-linearly interpolated rotary inertia of the section rotation), for vertical bending (w, theta_y), lateral bending (v, theta_z) and
+linearly interpolated rotary inertia of the section rotation), for vertical bending (w, theta_y), lateral
+bending (v, theta_z) and
 St Venant torsion (phi, linear elements). Each sleeper is its own Timoshenko FE beam on a Winkler
 foundation, dynamically condensed at each frequency onto its rail-seat DOFs (w, beta at both seats)
 plus a rigid lateral DOF. Pads are discrete spring-dampers at every rail seat between the rail

@@ -1,7 +1,6 @@
 """``corrcore contact``: JSON answer and one-line errors (exit 2), driven as a user would."""
 
 import json
-import math
 
 import pytest
 

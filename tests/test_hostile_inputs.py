@@ -196,7 +196,7 @@ def test_warnings_are_one_line(capsys, monkeypatch):
     import corrcore.cli.contact as contact
 
     def run(args):
-        warnings.warn("model cache entry x is unusable\n(removed)", UserWarning)
+        warnings.warn("model cache entry x is unusable\n(removed)", UserWarning, stacklevel=2)
         return {"a": 1.0}
     monkeypatch.setattr(contact, "run", run)
     assert main(["contact", "--normal-force", "1e5", "--json"]) == 0

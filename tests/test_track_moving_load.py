@@ -5,9 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from corrcore.track import (NewmarkStepper, build_track, quasi_static_deflection, run_moving_load, table1,
-                            track_arrays)
-from corrcore.track import _kernels
+from corrcore.track import (
+    NewmarkStepper,
+    _kernels,
+    build_track,
+    quasi_static_deflection,
+    run_moving_load,
+    table1,
+    track_arrays,
+)
 from corrcore.track.parameters import Ballast, RailPad, RailSection, Sleeper, TrackParameters
 
 

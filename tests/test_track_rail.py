@@ -9,8 +9,7 @@ import pytest
 
 from corrcore.track import RailSection, Sleeper, pinned_pinned_frequency, table1
 from corrcore.track.parameters import Ballast
-from corrcore.track.rail import (cyclic_timoshenko_modes, cyclic_torsion_modes, rail_modes,
-                                 timoshenko_omega2)
+from corrcore.track.rail import cyclic_timoshenko_modes, cyclic_torsion_modes, rail_modes, timoshenko_omega2
 from corrcore.track.sleeper import sleeper_modes
 
 R = RailSection()
@@ -91,7 +90,8 @@ def test_sleeper_free_free_against_euler_beam():
     s = Sleeper(shear_stiffness=1e11, rotary_inertia_per_length=1e-6)   # shear/rotary effects < 1e-4
     sm = sleeper_modes(s, Ballast(), 1500.0)
     m_per = s.mass / s.length
-    f_exact = np.array([4.7300, 7.8532, 10.9956]) ** 2 / (2 * np.pi * s.length**2) * np.sqrt(s.bending_stiffness / m_per)
+    f_exact = (np.array([4.7300, 7.8532, 10.9956]) ** 2 / (2 * np.pi * s.length**2)
+               * np.sqrt(s.bending_stiffness / m_per))
     flex = sm.omega[2:sm.n_vertical] / (2 * np.pi)
     assert np.allclose(flex[:3], f_exact, rtol=5e-3)
     # two rigid modes (bounce, roll) plus the lateral rigid mode, exactly zero frequency

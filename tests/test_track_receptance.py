@@ -13,8 +13,14 @@ from scipy.integrate import quad
 from scipy.signal import find_peaks
 
 from corrcore.errors import InputError
-from corrcore.track import (build_track, pinned_pinned_frequency, receptance_direct, rigid_sleeper_variant,
-                            table1, track_receptance)
+from corrcore.track import (
+    build_track,
+    pinned_pinned_frequency,
+    receptance_direct,
+    rigid_sleeper_variant,
+    table1,
+    track_receptance,
+)
 from corrcore.track.infinite import BlochCell, Integrand, Points, trapezoid
 from corrcore.track.rail import head_coefficients, residual_pairs
 from corrcore.track.receptance import _peaks
@@ -240,7 +246,8 @@ def _points(model, position=0.3, direction="vertical", rail=0, y_offset=0.0, pos
     direction_in = direction if direction_in is None else direction_in
     y_in = y_offset if y_offset_in is None else y_offset_in
     return Points(position, position if position_in is None else position_in,
-                  np.array(head_coefficients(sec, direction, y_offset)), np.array(head_coefficients(sec, direction_in, y_in)),
+                  np.array(head_coefficients(sec, direction, y_offset)),
+                  np.array(head_coefficients(sec, direction_in, y_in)),
                   rail, rail if rail_in is None else rail_in)
 
 
@@ -286,17 +293,18 @@ def test_infinite_residual_against_quadrature_and_long_ring(default_model):
     for i, (m, cut) in enumerate(zip(cell.motions, cell.cut)):
         k_lo, k_hi = min(cut), max(cut)
 
-        def weights(k, branches):
+        def weights(k, branches, m=m):
             return sum(wt[0] / w2[0] for w2, wt in (m.dispersion(k, b) for b in branches))
 
-        def static(k):
+        def static(k, m=m):
             return 1 / (m.par[2] * k**2) + (0.0 if m.torsion else 1 / (m.par[1] * k**4))
         for k in (1.01 * k_hi, 3 * k_hi, 40 * k_hi):
             assert weights(k, range(len(cut))) == pytest.approx(static(k), rel=1e-12)
         band = [b for b, kc in enumerate(cut) if kc == k_lo]             # left out on (k_lo, k_hi)
         edges = k_hi * 2.0 ** np.arange(0, 18)
         for j, x in enumerate(dx):
-            kw = ({"weight": "cos", "wvar": x} if x else {}) | {"epsabs": 1e-9 * abs(R[i, 0]), "epsrel": 1e-9, "limit": 200}
+            kw = (({"weight": "cos", "wvar": x} if x else {})
+                  | {"epsabs": 1e-9 * abs(R[i, 0]), "epsrel": 1e-9, "limit": 200})
             val = quad(weights, k_lo, k_hi, args=(band,), **kw)[0] if k_hi > k_lo else 0.0
             if x == 0:
                 val += quad(static, k_hi, np.inf, **kw)[0]
@@ -314,7 +322,8 @@ def test_pinned_pinned_peak_of_the_infinite_track():
     # (kGA k^2 - rho A w^2)(EI k^2 + kGA - rho I w^2) = (kGA k)^2 at k = pi / d  (rail module docstring)
     p = rigid_sleeper_variant(table1())
     s, d = p.rail, p.sleeper.spacing
-    k, kGA, EI = np.pi / d, s.shear_coefficient_vertical * s.shear_modulus * s.area, s.youngs_modulus * s.second_moment_vertical
+    k = np.pi / d
+    kGA, EI = s.shear_coefficient_vertical * s.shear_modulus * s.area, s.youngs_modulus * s.second_moment_vertical
     rA, rI = s.density * s.area, s.density * s.second_moment_vertical
     b, c = rA * (EI * k**2 + kGA) + rI * kGA * k**2, kGA * EI * k**4
     f_pp = np.sqrt(2 * c / (b + np.sqrt(b * b - 4 * rA * rI * c))) / (2 * np.pi)

@@ -139,9 +139,10 @@ def test_key_follows_the_source_and_versions(folder, monkeypatch):
 
 
 def test_source_hash_covers_every_wheelset_module():
-    import corrcore.wheelset as ws
     import hashlib
     import pathlib
+
+    import corrcore.wheelset as ws
     files = sorted(pathlib.Path(ws.__file__).parent.glob("*.py"))
     assert {"build.py", "modes.py", "mesh.py", "cache.py"} <= {f.name for f in files}
     h = hashlib.sha256()
@@ -152,6 +153,7 @@ def test_source_hash_covers_every_wheelset_module():
 
 def test_lru_bound_evicts_the_least_recently_used(folder, monkeypatch):
     import time
+
     from corrcore.wheelset.geometry import Rectangle, SolidGeometry
     solids = [SolidGeometry((Rectangle(-0.05, 0.05, 0.425, 0.475 + 0.005 * i),)) for i in range(3)]
     cache.cached_model(solids[0], H, FMAX, NMAX)

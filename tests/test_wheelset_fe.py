@@ -121,6 +121,7 @@ def test_mesh_convergence_of_the_paper_wheelset():
 def test_shift_invert_solver_finds_every_mode_below_fmax():
     # Against a dense generalized eigen-solve of the same (coarse) FE matrices.
     import scipy.linalg
+
     from corrcore.wheelset.assembly import axis_transformation
     solid = SolidGeometry((Rectangle(-0.5, 0.5, 0.0, 0.05),))
     fe = HarmonicFE(build_mesh(solid, 0.05))

@@ -66,6 +66,7 @@ def test_cross_receptance_at_100_kmh_shows_the_ten_peaks_of_fig4(paper_model):
     # 6 umbrella; 7/8 third bending B/F; 9/10 wheel modes B/F. With light damping (0.2 %, so that
     # the peaks 7-9 within 14 Hz stay apart) exactly these ten, each at its Campbell frequency.
     from scipy.signal import find_peaks
+
     from corrcore.wheelset.receptance import receptance
     spin = 100 / 3.6 / 0.5
     f = np.linspace(40, 420, 20000)

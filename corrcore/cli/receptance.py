@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 from corrcore.cli._common import parse_range
-from corrcore.cli._wheelset_args import (add_geometry_args, geometry_from_args, load_from_args, max_speed_kmh,
-                                         model_options, spin_from_kmh)
+from corrcore.cli._wheelset_args import (
+    add_geometry_args,
+    geometry_from_args,
+    load_from_args,
+    max_speed_kmh,
+    model_options,
+    spin_from_kmh,
+)
 from corrcore.errors import check_range
 
 

@@ -4,7 +4,8 @@
         [--bays N] [--dt S] [--lead-in L] [--out FILE.npz] --json
 
 prints ``{"x_m", "force_longitudinal_N", "force_lateral_N", "force_vertical_N", "wear_x_m",
-"wear_depth_m", "contact_loss_fraction", "largest_gap_m"}`` for the wheel at y = +0.75 m over one recorded passage: contact forces on the
+"wear_depth_m", "contact_loss_fraction", "largest_gap_m"}`` for the wheel at y = +0.75 m over one recorded
+passage: contact forces on the
 wheel from the rail (contact frame) at every time step, and the Archard wear depth along the rail
 (the maximum across the railhead) after the passage. Sinusoidal roughness on both rails. A loss of
 contact is reported (fraction of samples, largest gap) and warned about on stderr.

@@ -11,8 +11,7 @@ Modules: :mod:`.hertz` (normal contact), :mod:`.creep_coefficients` (Kalker's ta
 
 from corrcore.contact.creep_coefficients import kalker_coefficients
 from corrcore.contact.fastsim import DEFAULT_GRID, FastsimResult, allocate_fields, fastsim
-from corrcore.contact.hertz import (ContactGeometry, ContactMaterial, HertzContact, HertzLaw,
-                                    hertz_contact, hertz_law)
+from corrcore.contact.hertz import ContactGeometry, ContactMaterial, HertzContact, HertzLaw, hertz_contact, hertz_law
 from corrcore.contact.model import WheelRailContact
 from corrcore.contact.wear import ARCHARD_K_OVER_H, RailWearMesh, archard_rate
 

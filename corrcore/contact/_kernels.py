@@ -74,7 +74,8 @@ def fastsim_kernel(a, b, normal_force, xi, eta, phi, l1, l2, l3, mu, elliptic_bo
     step: s = L_eff (p - p_trial)/step, L_eff = |c|/|w| (rigid slip c = (xi - phi y, eta + phi x) over
     the traction rate w above, clipped to [min L, max L]); for a single creepage this is Kalker's
     s = c - L dp/dx. A last half step from the last centre to the trailing edge (g = 0 there)
-    releases the traction; each element's slip is the mean of the steps into and out of its centre. pz is the Hertz pressure p0 sqrt(1 - x^2/a^2 - y^2/b^2) at the centre
+    releases the traction; each element's slip is the mean of the steps into and out of its centre. pz is the
+    Hertz pressure p0 sqrt(1 - x^2/a^2 - y^2/b^2) at the centre
     (for Archard wear; the paper's p_z); area = dx_j dy.
     Forces: sums of traction x area; Mz = sum (x py - y px) area about the patch centre.
 

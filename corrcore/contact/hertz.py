@@ -35,7 +35,6 @@ from scipy.special import ellipe, ellipk
 
 from corrcore.errors import InputError, check_range
 
-
 MAX_NORMAL_FORCE = 1e7
 """Largest normal load of one contact, N (a 10 t axle load is 5e4 N per wheel; 1e7 N is 200 times
 that and keeps every Hertz quantity finite). See docs/limits.md."""
@@ -144,7 +143,7 @@ class HertzLaw:
         out = (n / self.c_force) ** (2.0 / 3.0)
         return float(out) if out.ndim == 0 else out
 
-    def contact(self, normal_force: float) -> "HertzContact":
+    def contact(self, normal_force: float) -> HertzContact:
         """The contact ellipse for a normal load N in [0, MAX_NORMAL_FORCE] (N); N = 0: the empty contact."""
         n = check_range("normal_force", normal_force, 0.0, MAX_NORMAL_FORCE, unit="N")
         s = n ** (1.0 / 3.0)

@@ -24,8 +24,16 @@ import numpy as np
 
 from corrcore.contact import _kernels as K
 from corrcore.contact.creep_coefficients import kalker_coefficients
-from corrcore.contact.fastsim import (BOUNDS, DEFAULT_GRID, FRICTION_RANGE, MAX_SPEED, FastsimResult,
-                                      allocate_fields, check_creepages, check_grid)
+from corrcore.contact.fastsim import (
+    BOUNDS,
+    DEFAULT_GRID,
+    FRICTION_RANGE,
+    MAX_SPEED,
+    FastsimResult,
+    allocate_fields,
+    check_creepages,
+    check_grid,
+)
 from corrcore.contact.hertz import MAX_NORMAL_FORCE, ContactGeometry, ContactMaterial, HertzLaw, hertz_law
 from corrcore.errors import InputError, check_range
 

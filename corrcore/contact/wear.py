@@ -8,7 +8,8 @@ Over a time step dt the element wears the volume w' dA dt at the rail position
 (x_c + x_element, y_c + y_element), (x_c, y_c) the patch centre on the rail at that step. The volume
 is spread on a regular rail mesh (x along the rail, y across the railhead): each element's rectangle
 is integrated against the nodes' bilinear hat functions, which conserves the volume exactly and,
-unlike point sampling, does not alias when the mesh is finer than the FASTSIM grid (kernel :func:`corrcore.contact._kernels.archard_deposit`). ``depth`` is the
+unlike point sampling, does not alias when the mesh is finer than the FASTSIM grid (kernel
+:func:`corrcore.contact._kernels.archard_deposit`). ``depth`` is the
 depth worn (m, positive into the railhead) at the nodes; sum(depth * node_area) is the worn volume.
 """
 

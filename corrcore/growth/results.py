@@ -51,7 +51,7 @@ class GrowthResult:
     info: dict = field(default_factory=dict)
 
     @classmethod
-    def from_wear(cls, speeds, wavelengths, band, peak, forces, creepages, steady, info) -> "GrowthResult":
+    def from_wear(cls, speeds, wavelengths, band, peak, forces, creepages, steady, info) -> GrowthResult:
         """Build from the complex 1x wear per unit roughness (band mean and deepest node)."""
         v = np.asarray(speeds, float)
         lam = np.asarray(wavelengths, float)
@@ -85,7 +85,7 @@ class GrowthResult:
             np.savez_compressed(fh, info=np.array(json.dumps(self.info, allow_nan=False)), **arrays)
 
     @classmethod
-    def load(cls, path) -> "GrowthResult":
+    def load(cls, path) -> GrowthResult:
         """Read a file written by :meth:`save` (allow_pickle=False)."""
         try:
             with np.load(path, allow_pickle=False) as d:
@@ -95,5 +95,5 @@ class GrowthResult:
             raise InputError(f"{os.fspath(path)!r} is not a growth map written by GrowthResult.save ({exc})") from None
         return cls(**kw, info=info)
 
-    def replace(self, **changes) -> "GrowthResult":
+    def replace(self, **changes) -> GrowthResult:
         return dataclasses.replace(self, **changes)

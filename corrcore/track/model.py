@@ -34,8 +34,19 @@ import numpy as np
 
 from corrcore.errors import InputError
 from corrcore.track.parameters import RailPad, RailSection, TrackParameters
-from corrcore.track.rail import (LATERAL, TORSION, VERTICAL, RailheadModes, RailModes, foot_coefficients,
-                                 head_coefficients, rail_modes, railhead_modes, railhead_rows, residual_pairs)
+from corrcore.track.rail import (
+    LATERAL,
+    TORSION,
+    VERTICAL,
+    RailheadModes,
+    RailModes,
+    foot_coefficients,
+    head_coefficients,
+    rail_modes,
+    railhead_modes,
+    railhead_rows,
+    residual_pairs,
+)
 from corrcore.track.sleeper import SleeperModes, sleeper_modes
 
 
@@ -229,7 +240,7 @@ class TrackModel:
         q = np.linalg.solve(K, self.generalised_force(rail, x, force, y_offset))
         return q, self.rail_displacement(q, rail, x, y_offset, force=force)
 
-    def undamped_modes(self) -> "TrackModes":
+    def undamped_modes(self) -> TrackModes:
         """Natural frequencies (Hz) of the assembled undamped track, the equivalent viscous damping
         ratio of each mode zeta = phi^T C phi / (2 omega) (uncoupled-mode estimate) and the modes
         (columns). Used to locate resonances the damping hides, e.g. the full-track resonance.

@@ -9,7 +9,8 @@ at the contact points and the generalised forces of the contact forces. With the
 
 with R from ``TrackModel.head_rows_local`` (or the numba kernel ``_kernels.railhead_rows`` on the
 rail arrays of :class:`TrackArrays`); ``TrackModel.point_forces`` sums several contact forces into Q,
-``TrackModel.rail_displacement`` / ``rail_velocity`` evaluate the railhead state. :class:`NewmarkStepper` advances the track alone with the
+``TrackModel.rail_displacement`` / ``rail_velocity`` evaluate the railhead state. :class:`NewmarkStepper`
+advances the track alone with the
 average-acceleration rule; :func:`run_moving_load` drives it with a constant moving force.
 """
 
@@ -163,8 +164,8 @@ def run_moving_load(model: TrackModel, speed: float, force=(0.0, -100e3), durati
     Q0 = model.generalised_force(rail, x0, F, y_offset)
     st.set_state(q, np.zeros(model.n_dof), Q0)
     nt = n_steps + 1
-    u = np.zeros((nt, 2)); v = np.zeros((nt, 2))
-    energy = np.zeros(nt); work = np.zeros(nt); work_c = np.zeros(nt)
+    u, v = np.zeros((nt, 2)), np.zeros((nt, 2))
+    energy, work, work_c = np.zeros(nt), np.zeros(nt), np.zeros(nt)
     q_, v_, a_ = st.q.copy(), st.v.copy(), st.a.copy()
     load = MovingLoad(int(arr.rail_offsets[rail]), float(x0), float(speed), float(F[0]), float(F[1]),
                       float(y_offset))

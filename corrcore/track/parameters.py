@@ -54,7 +54,8 @@ class RailSection:
         (corrcore.track.rail, "Rail kinematics").
     loss_factor         -        0.02: rail material/structural damping as a loss factor, the value
         commonly used for rails (e.g. Thompson, "Railway Noise and Vibration", Elsevier 2009,
-        and the TWINS rolling-noise model). Realised as modal viscous damping zeta_k = loss_factor / 2 of each rail mode.
+        and the TWINS rolling-noise model). Realised as modal viscous damping zeta_k = loss_factor / 2 of
+        each rail mode.
         The paper gives no rail damping; set 0 for the paper's damping (pads and ballast only).
     """
 
@@ -253,7 +254,7 @@ class TrackParameters:
         return self.n_bays * self.sleeper.spacing
 
     # ---- variants and I/O -------------------------------------------------------------------
-    def replace(self, **changes) -> "TrackParameters":
+    def replace(self, **changes) -> TrackParameters:
         """`dataclasses.replace` for the top level (e.g. ``p.replace(n_bays=13)``)."""
         return dataclasses.replace(self, **changes)
 
@@ -261,7 +262,7 @@ class TrackParameters:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> "TrackParameters":
+    def from_dict(cls, data: dict) -> TrackParameters:
         """Build from a (possibly partial) nested dict; missing entries keep the Table 1 defaults."""
         if not isinstance(data, dict):
             raise InputError(f"track parameters must be a JSON object, got {type(data).__name__}")
@@ -288,7 +289,7 @@ class TrackParameters:
             json.dump(self.to_dict(), fh, indent=2)
 
     @classmethod
-    def load(cls, path) -> "TrackParameters":
+    def load(cls, path) -> TrackParameters:
         """Read a JSON file (a regular file of at most 1 MiB: corrcore.errors.read_json_file)."""
         return cls.from_dict(read_json_file(path, "track parameters file"))
 

@@ -15,7 +15,8 @@ delta (3 per rail seat: vertical, lateral at the foot, twist) and pad impedances
 
 All sleepers are identical and equally spaced on the ring, so the (6N x 6N) operator is block-
 circulant in the sleeper index: a DFT over the sleepers (Bloch waves of the periodic track, e.g.
-Mead, J. Sound Vib. 1996) splits it into N independent 6 x 6 solves per frequency. :func:`receptance_direct` solves the assembled modal
+Mead, J. Sound Vib. 1996) splits it into N independent 6 x 6 solves per frequency. :func:`receptance_direct`
+solves the assembled modal
 system instead and is used as the slow reference in the tests.
 
 The ring phases 2 pi j / N sample the Bloch phase of the infinite periodic track; ``track='infinite'``

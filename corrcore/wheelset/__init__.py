@@ -11,8 +11,14 @@ Typical use::
 from corrcore.wheelset.build import DEFAULT_ELEMENT_SIZE, DEFAULT_F_MAX_HZ, build_model
 from corrcore.wheelset.cache import cached_model
 from corrcore.wheelset.campbell import CampbellResult, campbell, find_crossings
-from corrcore.wheelset.geometry import (Material, Rectangle, SolidGeometry, WheelsetGeometry,
-                                        geometry_from_dict, load_geometry)
+from corrcore.wheelset.geometry import (
+    Material,
+    Rectangle,
+    SolidGeometry,
+    WheelsetGeometry,
+    geometry_from_dict,
+    load_geometry,
+)
 from corrcore.wheelset.model import ModalSystem, RotatingModel
 from corrcore.wheelset.presets import paper_wheelset, preset_geometry
 from corrcore.wheelset.receptance import ReceptanceResult, receptance

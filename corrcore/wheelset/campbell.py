@@ -19,7 +19,6 @@ from corrcore.units import KMH
 from corrcore.wheelset.model import MAX_RIM_SPEED, ModalSystem, RotatingModel, max_spin
 from corrcore.wheelset.spectrum import block_kind, block_roots
 
-
 MAX_SPEEDS = 10_000
 """Most speeds of one Campbell diagram (the app draws 151; paper Fig. 5 needs about 100). The paper
 wheelset takes about 2.6 s for 10 000 speeds; see docs/limits.md."""

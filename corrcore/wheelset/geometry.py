@@ -25,7 +25,6 @@ import numpy as np
 
 from corrcore.errors import MAX_INPUT_FILE_BYTES, InputError, check_range, parse_json_text, read_json_file, short
 
-
 MIN_SHEAR_WAVE_SPEED, MAX_SHEAR_WAVE_SPEED = 10.0, 20_000.0
 """Bounds of a material's shear wave speed sqrt(G / rho), m/s (steel: 3200 m/s; docs/limits.md)."""
 
@@ -323,7 +322,7 @@ class WheelsetGeometry:
         hub_lo, hub_hi = g.hub_centre - g.hub_width / 2, g.hub_centre + g.hub_width / 2
         rects = [Rectangle(-seat_lo, seat_lo, 0.0, g.axle_radius)]
         for s in (1.0, -1.0):
-            def rect(y0, y1, r0, r1):
+            def rect(y0, y1, r0, r1, s=s):
                 a, b = sorted((s * y0, s * y1))
                 return Rectangle(a, b, r0, r1)
             rects += [rect(seat_lo, seat_hi, 0.0, g.seat_radius),
@@ -343,7 +342,7 @@ class WheelsetGeometry:
         return d
 
     @classmethod
-    def from_dict(cls, data: dict) -> "WheelsetGeometry":
+    def from_dict(cls, data: dict) -> WheelsetGeometry:
         data = dict(data)
         mat = Material(**data.pop("material", {}))
         known = {f.name for f in dataclasses.fields(cls)}

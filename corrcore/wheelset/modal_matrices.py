@@ -17,8 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import block_diag
 import scipy.sparse as sp
+from scipy.linalg import block_diag
 
 from corrcore.wheelset.modes import HarmonicModes
 

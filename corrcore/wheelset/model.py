@@ -64,7 +64,7 @@ class Coordinates:
     def __len__(self):
         return len(self.harmonic)
 
-    def subset(self, mask) -> "Coordinates":
+    def subset(self, mask) -> Coordinates:
         return Coordinates(*(getattr(self, f)[mask] for f in
                              ("harmonic", "family", "shape_index", "omega", "rigid", "name")))
 
@@ -113,12 +113,12 @@ class ModalSystem:
         sub = self._sub(slice(i, j))
         return sub.eulerian(spin) if form == "eulerian" else sub.lagrangian(spin)
 
-    def _sub(self, idx) -> "ModalSystem":
+    def _sub(self, idx) -> ModalSystem:
         return replace(self, coords=self.coords.subset(idx),
                        **{k: getattr(self, k)[idx][:, idx] for k in ("K", "G", "J", "E", "C", "K_sigma", "D")},
                        L=self.L[idx], blocks=((0, len(self.L[idx])),))
 
-    def select(self, mask: np.ndarray) -> "ModalSystem":
+    def select(self, mask: np.ndarray) -> ModalSystem:
         """The system restricted to the coordinates where ``mask`` is True (blocks kept)."""
         mask = np.asarray(mask, bool)
         idx = np.flatnonzero(mask)

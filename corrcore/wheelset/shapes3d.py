@@ -105,7 +105,7 @@ class ModeAnimator:
             raise InputError(f"direction = {direction!r} must be 'forward' or 'backward'")
         system = self.model.system(stress_stiffening=stress_stiffening, damping_ratio=0.0)
         c = system.coords
-        for b, (i, j) in enumerate(system.blocks):
+        for b, (i, j) in enumerate(system.blocks):  # noqa: B007 (b, j are used after the break)
             if int(c.harmonic[i]) == harmonic:
                 break
         else:
