@@ -21,21 +21,21 @@ For a coupled wheelset-track integrator (ordering of q documented in corrcore.tr
 
 from corrcore.track.model import TrackModel, build_track
 from corrcore.track.moving_load import (
-                                        MovingLoadResult,
-                                        NewmarkStepper,
-                                        TrackArrays,
-                                        quasi_static_deflection,
-                                        run_moving_load,
-                                        track_arrays,
+    MovingLoadResult,
+    NewmarkStepper,
+    TrackArrays,
+    quasi_static_deflection,
+    run_moving_load,
+    track_arrays,
 )
 from corrcore.track.parameters import (
-                                        Ballast,
-                                        RailPad,
-                                        RailSection,
-                                        Sleeper,
-                                        TrackParameters,
-                                        rigid_sleeper_variant,
-                                        table1,
+    Ballast,
+    RailPad,
+    RailSection,
+    Sleeper,
+    TrackParameters,
+    rigid_sleeper_variant,
+    table1,
 )
 from corrcore.track.rail import pinned_pinned_frequency
 from corrcore.track.receptance import TrackReceptance, receptance_direct, track_receptance
