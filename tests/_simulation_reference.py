@@ -9,10 +9,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G
+from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, I_MU
 from corrcore.simulation._creep_kernels import CREEP_TOL, NEWTON_CALLS
 from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21,
-                                        MEM_J22, MEM_MZ, MEM_N)
+                                        MEM_J22, MEM_MZ, MEM_N, MEM_W1, MEM_W1_BEFORE, MEM_W2, MEM_W2_BEFORE)
 from corrcore.track.rail import railhead_rows
 
 
@@ -76,8 +76,14 @@ def reference_steps(stepper, n_steps):
             s0 = np.array([dv[0] + spin * fr.ny / fr.nz * dy[c], t2 @ dv[:3]])
             phi = (spin * fr.ny + fr.ny * dv[3] + fr.nz * dv[4]) / V
             Fp = prev[c, [MEM_FX, MEM_FY]]
-            F = 2 * Fp - prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE]]             # extrapolated start
             J = prev[c, JAC].reshape(2, 2)           # dF/dw carried over, Broyden-updated
+            # start: f(w) ~ F_e + J (w - w_e) (the last two steps extrapolated) solved with w(F)
+            F_e = 2 * Fp - prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE]]
+            w_e = 2 * prev[c, [MEM_W1, MEM_W2]] - prev[c, [MEM_W1_BEFORE, MEM_W2_BEFORE]]
+            F = np.linalg.solve(np.eye(2) - h * J @ M2, F_e + J @ (s0 - h * M2 @ Fp - w_e))
+            bound = s.consts[I_MU] * s.contact.law.normal_force(delta[c])
+            if np.hypot(*F) > bound:
+                F *= bound / np.hypot(*F)
             w_old = f_old = None
             for it in range(NEWTON_CALLS):
                 w = s0 + h * M2 @ (F - Fp)
@@ -99,6 +105,8 @@ def reference_steps(stepper, n_steps):
                 H = np.eye(2) - h * J @ M2
                 F = F - np.linalg.solve(H, g)
             prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE]] = Fp
+            prev[c, [MEM_W1_BEFORE, MEM_W2_BEFORE]] = prev[c, [MEM_W1, MEM_W2]]
+            prev[c, [MEM_W1, MEM_W2]] = w
             prev[c, JAC] = J.ravel()
             prev[c, [MEM_N, MEM_FX, MEM_FY, MEM_MZ]] = (N[c], f[0], f[1], res.mz)
             final.append(_force(fr, N[c], f[0], f[1], res.mz))

@@ -124,11 +124,12 @@ def test_time_loop_matches_slow_reference(small_stepper_factory, journal_mass):
     assert np.abs(rec_ref[:, :, 1]).max() > 10.0        # the creep forces were exercised
 
 
-def test_creep_solve_converges_where_newton_cycles():
+def test_creep_solve_converges_at_an_impact():
     """An impact step (1 mm roughness at 40 km/h, dt = 2e-5 s, N = 57 kN): h M times the creep
-    stiffness is ~ 20, g(F) = F - f(w(F)) is step-like and Newton / Broyden cycles between the two
-    saturated sides; the bracketed sweeps find the root. Checked: F = f(w(F)) to CREEP_TOL N at the
-    returned forces' own creep velocity, and inside the traction bound."""
+    stiffness is ~ 20 and g(F) = F - f(w(F)) is step-like, where Newton / Broyden alone cycled between
+    the two saturated sides. The solve returns F = f(w(F)) to CREEP_TOL N (checked at the returned
+    forces' own creep velocity, inside the traction bound), and so does the bracketed solve alone
+    from the edge of the traction bound."""
     from corrcore.contact import WheelRailContact
     from corrcore.simulation import _creep_kernels as CK
     from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12,
@@ -144,12 +145,21 @@ def test_creep_solve_converges_where_newton_cycles():
         -1182.1099017405377, -10831.06187071745, -358.09200662495994, -5812.40774808273, -57545.82337978164,
         10308.516731040181, 6274.706371043528, -1152.6093339283518]
     f_last = (memory[MEM_FX], memory[MEM_FY])
+    n = contact.law.normal_force(delta)
+    M = np.array([[mobility[0], mobility[1]], [mobility[1], mobility[2]]])
+
+    def residual(fx, fy, xi, eta):
+        # the creep velocity of the returned forces, from (xi, eta): w = s + h M (F - F_last) solved for F
+        F = np.asarray(f_last) + np.linalg.solve(h * M, np.array([xi, eta]) * speed - np.array(creep[:2]))
+        return abs(F[0] - fx) + abs(F[1] - fy)
     a, b, fx, fy, mz, xi, eta, calls = CK.creep_forces(creep, h, mobility, speed, delta, law, memory.copy(),
                                                        tuple(contact.allocate()))
-    assert calls > CK.NEWTON_CALLS                        # the bracketed solve was needed
-    # the creep velocity of the returned forces, from (xi, eta): w = s + h M (F - F_last) solved for F
-    M = np.array([[mobility[0], mobility[1]], [mobility[1], mobility[2]]])
-    F = np.asarray(f_last) + np.linalg.solve(h * M, np.array([xi, eta]) * speed - np.array(creep[:2]))
-    n = contact.law.normal_force(delta)
-    assert abs(F[0] - fx) + abs(F[1] - fy) <= CK.CREEP_TOL * n
+    assert residual(fx, fy, xi, eta) <= CK.CREEP_TOL * n
     assert np.hypot(fx, fy) <= 0.3 * n * (1 + 1e-9)
+    bound = 0.3 * n
+    F1, F2, calls, a, b, fx, fy, mz, xi, eta = CK.creep_forces_bracketed(-bound, bound, bound, creep, h, mobility,
+                                                                         f_last, speed, delta, law,
+                                                                         tuple(contact.allocate()))
+    assert calls <= 2 * CK.BRACKET_SWEEPS * CK.BRACKET_CALLS
+    assert abs(F1 - fx) + abs(F2 - fy) <= CK.CREEP_TOL * n
+    assert residual(fx, fy, xi, eta) <= CK.CREEP_TOL * n

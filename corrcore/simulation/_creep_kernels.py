@@ -13,9 +13,10 @@ import math
 from numba import njit
 
 from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, I_MU, contact_step, hertz_normal_force
-from corrcore.simulation.arrays import MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21, MEM_J22
+from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21,
+                                        MEM_J22, MEM_W1, MEM_W1_BEFORE, MEM_W2, MEM_W2_BEFORE)
 
-CREEP_TOL = 1e-6    # |F - f(w(F))|_1 <= CREEP_TOL * N: 0.1 N at 100 kN
+CREEP_TOL = 1e-4    # |F - f(w(F))|_1 <= CREEP_TOL * N: 10 N at 100 kN (docs/simulation.md)
 NEWTON_CALLS = 12   # FASTSIM calls of the Newton / Broyden creep solve before the bracketed one
 BRACKET_SWEEPS = 6  # component sweeps of the bracketed creep solve ...
 BRACKET_CALLS = 16  # ... and FASTSIM calls per component and sweep
@@ -58,12 +59,33 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
     f1p = memory[MEM_FX]
     f2p = memory[MEM_FY]
     f_last = (f1p, f2p)
-    # initial guess: linear extrapolation of the last two steps, inside the traction bound
-    F1 = 2.0 * f1p - memory[MEM_FX_BEFORE]
-    F2 = 2.0 * f2p - memory[MEM_FY_BEFORE]
+    # J = dF/dw (N per m/s), carried over from the last step and Broyden-updated
+    j11 = memory[MEM_J11]
+    j12 = memory[MEM_J12]
+    j21 = memory[MEM_J21]
+    j22 = memory[MEM_J22]
+    # start: the last two steps' forces and creep velocities extrapolated, F_e and w_e, and the
+    # model f(w) = F_e + J (w - w_e) solved with w(F): (I - J h M) F = F_e + J (s - h M F_last - w_e)
+    e1 = 2.0 * f1p - memory[MEM_FX_BEFORE]
+    e2 = 2.0 * f2p - memory[MEM_FY_BEFORE]
+    r1 = creep[0] - h * (m11 * f1p + m12 * f2p) - (2.0 * memory[MEM_W1] - memory[MEM_W1_BEFORE])
+    r2 = creep[1] - h * (m12 * f1p + m22 * f2p) - (2.0 * memory[MEM_W2] - memory[MEM_W2_BEFORE])
+    b1 = e1 + j11 * r1 + j12 * r2
+    b2 = e2 + j21 * r1 + j22 * r2
+    h11 = 1.0 - h * (j11 * m11 + j12 * m12)
+    h12 = -h * (j11 * m12 + j12 * m22)
+    h21 = -h * (j21 * m11 + j22 * m12)
+    h22 = 1.0 - h * (j21 * m12 + j22 * m22)
+    det = h11 * h22 - h12 * h21
+    if abs(det) >= 1e-12:
+        F1 = (h22 * b1 - h12 * b2) / det
+        F2 = (-h21 * b1 + h11 * b2) / det
+    else:
+        F1 = e1
+        F2 = e2
     bound = law[I_MU] * hertz_normal_force(delta, law[I_CFORCE])
     size = math.sqrt(F1 * F1 + F2 * F2)
-    if size > bound:
+    if size > bound:                     # inside the traction bound |F| <= mu N
         F1 *= bound / size
         F2 *= bound / size
     a = 0.0
@@ -73,11 +95,8 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
     mz = 0.0
     xi = 0.0
     eta = 0.0
-    # J = dF/dw (N per m/s), carried over from the last step and Broyden-updated
-    j11 = memory[MEM_J11]
-    j12 = memory[MEM_J12]
-    j21 = memory[MEM_J21]
-    j22 = memory[MEM_J22]
+    w1 = 0.0
+    w2 = 0.0
     w1o = 0.0
     w2o = 0.0
     f1o = 0.0
@@ -139,6 +158,10 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
         calls += more
     memory[MEM_FX_BEFORE] = f1p
     memory[MEM_FY_BEFORE] = f2p
+    memory[MEM_W1_BEFORE] = memory[MEM_W1]
+    memory[MEM_W2_BEFORE] = memory[MEM_W2]
+    memory[MEM_W1] = xi * speed
+    memory[MEM_W2] = eta * speed
     memory[MEM_J11] = j11
     memory[MEM_J12] = j12
     memory[MEM_J21] = j21

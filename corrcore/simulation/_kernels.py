@@ -21,6 +21,11 @@ the creep damping is strong (low speed) - the mean of the half-step velocities i
 leapfrog's own limit dt < 2 / omega_max. Archard wear is deposited with
 :func:`corrcore.contact._kernels.archard_deposit`. The railhead rows are the track's
 (:func:`corrcore.track._kernels.railhead_rows`). Conventions: :mod:`corrcore.simulation.kinematics.creepage`.
+
+numba's on-disk cache (cache=True) is invalidated by a change of this file only, not of the kernels
+it calls from other modules (corrcore.simulation._creep_kernels, corrcore.track._kernels,
+corrcore.contact._kernels) or of the constants it imports: after editing one of those, delete
+corrcore/simulation/__pycache__/*.nb? (or point NUMBA_CACHE_DIR elsewhere).
 """
 
 from __future__ import annotations
