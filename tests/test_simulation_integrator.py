@@ -89,9 +89,11 @@ def _passage(factory, dt):
 
 
 def test_dt_convergence(small_stepper_factory):
-    """Halving dt (1e-5 -> 5e-6 s) changes the peak contact forces by < 1 % and the wear per passage
-    by < 2 % (issue 4, item 4), on the short rough case (2 bays, 0.1 m, 100 um, 142 km/h)."""
-    a = _passage(small_stepper_factory, 1e-5)
+    """The default dt (2e-5 s) against a quarter of it (5e-6 s) changes the peak contact forces by
+    < 1 % and the wear per passage by < 2 % (issue 4, item 4; issue 11, item 8), on the short rough
+    case (2 bays, 0.1 m, 100 um, 142 km/h)."""
+    from corrcore.simulation.parameters import SimulationParameters
+    a = _passage(small_stepper_factory, SimulationParameters().dt)
     b = _passage(small_stepper_factory, 5e-6)
     for w in (0, 1):
         for f in (a.normal_force, a.longitudinal_force, a.lateral_force):

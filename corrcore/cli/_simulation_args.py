@@ -16,7 +16,8 @@ def add_case_arguments(p) -> None:
                    help="wheelset model: rotating (default), nonrotating or rigid")
     p.add_argument("--bays", type=int, default=None, metavar="N",
                    help="sleeper bays of the cyclic track (default: the fewest that make the roughness periodic)")
-    p.add_argument("--dt", type=float, default=1e-5, metavar="S", help="time step, s [1e-7, 5e-5]; default 1e-5")
+    p.add_argument("--dt", type=float, default=None, metavar="S",
+                   help="time step, s [1e-7, 5e-5]; default 2e-5 (SimulationParameters.dt)")
     p.add_argument("--lead-in", type=float, default=None, metavar="L",
                    help="start-up run discarded before recording, in cyclic lengths [0, 40]; default: "
                         "3 / (zeta omega) at the excitation frequency (8 for 142 km/h, 0.11 m)")
@@ -67,9 +68,10 @@ def case_from_args(args):
     if lam < 0.01 or lam > length:
         raise InputError(f"--wavelength-m = {lam:g} m is outside the valid range [0.01, {length:g}] m "
                          f"(1 cm to the cyclic length of {bays} bays)")
-    dt = check_range("--dt", args.dt, 1e-7, 5e-5, unit="s")
-    lead = None if args.lead_in is None else check_range("--lead-in", args.lead_in, 0.0, MAX_LEAD_IN)
     extra = {}
+    if args.dt is not None:
+        extra["dt"] = check_range("--dt", args.dt, 1e-7, 5e-5, unit="s")
+    lead = None if args.lead_in is None else check_range("--lead-in", args.lead_in, 0.0, MAX_LEAD_IN)
     if args.damping_ratio is not None:
         extra["wheelset_damping_ratio"] = check_range("--damping-ratio", args.damping_ratio, 0.0, 1.0)
     if args.conicity is not None:
@@ -77,7 +79,7 @@ def case_from_args(args):
     jm = str(args.journal_mass).strip().lower()
     extra["journal_mass"] = "table2" if jm == "table2" else check_range("--journal-mass", _number(jm, "--journal-mass"),
                                                                          0.0, 1e5, unit="kg")
-    params = SimulationParameters(speed=v * KMH, wheelset_model=args.model, dt=dt, lead_in=lead, **extra)
+    params = SimulationParameters(speed=v * KMH, wheelset_model=args.model, lead_in=lead, **extra)
     profile = sinusoid(length, lam, amp, dx=params.wear_dx)
     return params, profile
 

@@ -2,19 +2,22 @@
 
 Choice (measured; tests/test_simulation_integrator.py, benchmarks/bench_simulation.py): the track has
 582 coordinates (rail modes to 6 kHz + 11 flexible sleepers); its stiffness and damping are
-block-diagonal (rail modes, sleepers) plus the railpad coupling B^T k B (66 rows of B), all kept in
-CSR, so the track part of an explicit step costs O(non-zeros), ~20 us, against ~440 us for an implicit Newmark step
-with a dense inverse. The scheme (see corrcore.simulation._kernels):
+block-diagonal (rail modes, sleepers) plus the railpad coupling B^T k B (66 pad rows), the first in
+CSR and the pads through the ring's structure (a DFT over the seats), so the track part of an
+explicit step costs ~10 us, against ~440 us for an implicit Newmark step with a dense inverse.
+The scheme (see corrcore.simulation._kernels):
 
-    v_n* = v_{n-1/2} + dt/2 a_{n-1};  a_n = f(t_n, q_n, v_n*);  v_{n+1/2} = v_{n-1/2} + dt a_n;  q_{n+1} = q_n + dt v_{n+1/2}
+    v_n* = v_{n-1/2} + dt/2 a_{n-1};  a_n = f(t_n, q_n, v_n*, F_n);  v_{n+1/2} = v_{n-1/2} + dt a_n;  q_{n+1} = q_n + dt v_{n+1/2}
 
-second order; stable for dt < 2 / omega_max (omega_max of the track 2 pi x 6 kHz: dt < 5.3e-5 s; the
-Hertz spring in series with the rail's residual flexibility stays below that). Only the creep forces
-are stiff: their damping G a b C22 / V ~ 2e5 N s/m on the railhead's light torsion modes exceeds 2 / dt,
-so they are implicit in the contact-point velocity (trapezoidal, Newton with a Broyden Jacobian,
-2.0 FASTSIM calls per wheel and step on average). Default dt = 1e-5 s, adjusted so that one passage
-is a whole number of steps. Measured on simulation 1 (rotating): halving dt changes the peak forces by
-< 0.03 % and the wear per passage by < 0.05 %.
+with the creep velocities at v_{n-1/2} + dt/2 a_n (the mean of the half-step velocities), implicit
+in the creep forces F_n (Newton on FASTSIM started from the Jacobian model of the last two steps,
+1.0 - 1.4 calls per wheel and step; a bracketed solve where Newton does not converge, at impacts).
+Second order; stable for dt < 2 / omega_max (omega_max of the track 2 pi x 6 kHz: dt < 5.3e-5 s;
+the Hertz spring in series with the rail's residual flexibility stays below that), whatever the
+creep damping (G a b C22 / V ~ 2e5 N s/m on the railhead's light torsion modes, more at low speed).
+Default dt = 2e-5 s, adjusted so that one passage is a whole number of steps: against 5e-6 s the
+paper cases' forces change by < 0.3 %, their wear per passage by < 0.4 % and its 1x component by
+< 1 % (docs/simulation.md, "Integrator and its convergence").
 
 Start-up: the run starts from the static equilibrium (:func:`corrcore.simulation.coupled.static_equilibrium`)
 at x = 0 with zero velocities; ``params.lead_in`` cyclic lengths (default: :func:`lead_in_cycles`,
@@ -151,8 +154,9 @@ def lead_in_cycles(params, profile, length: float) -> float:
 
 
 MAX_STEPS = 5e6
-"""Most time steps of one simulate() or evolve() call (lead-in + recorded passages): about 5 min at
-the measured ~60 us per step. The paper cases: 1.5e5 (one passage), 1.8e6 (100-simulation evolution)."""
+"""Most time steps of one simulate() or evolve() call (lead-in + recorded passages): about 4 min at
+the measured ~45 us per step. The paper cases at dt = 2e-5 s: 7.5e4 (lead-in and one passage),
+9e5 (100-simulation evolution)."""
 MAX_COUPLED_BAYS = 60
 """Most sleeper bays of the ring in a coupled run: the track's dense matrices grow as the square of
 the coordinates (about 53 per bay with rail modes to 6 kHz): 60 bays ~ 3200 coordinates, 3 x 80 MB."""

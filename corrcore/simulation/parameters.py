@@ -55,9 +55,13 @@ class SimulationParameters:
     speed          m/s     vehicle speed V (> 0); spin Omega = V / r0.
     wheelset_model -       'rotating' (eq. 39 + stress stiffening), 'nonrotating', 'rigid'.
     static_load    N       200e3: Table 2, total on the two journals (100 kN per wheel).
-    dt             s       1e-5: time step of the explicit scheme (stable below ~5e-5 s with rail modes to
-                           6 kHz; see corrcore.simulation.integrator). Halving it changes forces and wear
-                           of the paper cases by < 0.05 % (docs/simulation.md).
+    dt             s       2e-5: time step of the explicit scheme (stable below 2 / omega_max = 5.3e-5 s
+                           with rail modes to 6 kHz; see corrcore.simulation.integrator). Against
+                           dt = 5e-6 s it changes the forces of the paper cases by < 0.3 %, the wear per
+                           passage (sum, largest) by < 0.4 % and its 1x component by < 1 %
+                           (docs/simulation.md, "Integrator and its convergence"); 1e-5 s halves those
+                           changes (x 4 smaller) at twice the cost. The contact patch moves V dt per step
+                           (0.8 mm at 142 km/h, 3 mm at 540 km/h) against a patch ~15 mm long.
     lead_in        -       None: start-up length in cyclic track lengths run (and discarded) before the
                            recorded passage. The run starts from the static equilibrium on the rough
                            rail; the lead-in lets the free response decay. None = chosen from the
@@ -106,7 +110,7 @@ class SimulationParameters:
     speed: float = 142.0 * KMH
     wheelset_model: str = "rotating"
     static_load: float = 200e3
-    dt: float = 1e-5
+    dt: float = 2e-5
     lead_in: float | None = None
     passages: int = 1
     conicity: float = 0.025
