@@ -4,18 +4,16 @@ from __future__ import annotations
 
 import functools
 
-import pytest
 
-
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def small_track(n_bays: int = 2, rail_max_frequency_hz: float = 3000.0, friction: float = 0.3):
     from corrcore.track import build_track, table1
     return build_track(table1(n_bays, rail_max_frequency_hz=rail_max_frequency_hz, friction_coefficient=friction))
 
 
-@pytest.fixture(scope="session")
-def small_stepper_factory(paper_model):
-    """Steppers of a short coupled case: 2 bays (1.2 m), roughness 0.1 m on both rails, 142 km/h."""
+def stepper_factory(paper_model):
+    """Steppers of a short coupled case: 2 bays (1.2 m), roughness 0.1 m on both rails, 142 km/h
+    (the ``small_stepper_factory`` fixture of tests/conftest.py)."""
     from corrcore.simulation.integrator import build
     from corrcore.simulation.parameters import SimulationParameters
     from corrcore.simulation.roughness import sinusoid

@@ -11,8 +11,22 @@ from scipy.optimize import brentq
 
 from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, I_MU
 from corrcore.simulation._creep_kernels import CREEP_TOL, NEWTON_CALLS
-from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21,
-                                        MEM_J22, MEM_MZ, MEM_N, MEM_W1, MEM_W1_BEFORE, MEM_W2, MEM_W2_BEFORE)
+from corrcore.simulation.arrays import (
+    MEM_FX,
+    MEM_FX_BEFORE,
+    MEM_FY,
+    MEM_FY_BEFORE,
+    MEM_J11,
+    MEM_J12,
+    MEM_J21,
+    MEM_J22,
+    MEM_MZ,
+    MEM_N,
+    MEM_W1,
+    MEM_W1_BEFORE,
+    MEM_W2,
+    MEM_W2_BEFORE,
+)
 from corrcore.track.rail import railhead_rows
 
 

@@ -28,6 +28,13 @@ def paper_model():
 
 
 @pytest.fixture(scope="session")
+def small_stepper_factory(paper_model):
+    """Steppers of the short coupled case of tests/_simulation_fixtures.py (2 bays, 0.1 m, 142 km/h)."""
+    from _simulation_fixtures import stepper_factory
+    return stepper_factory(paper_model)
+
+
+@pytest.fixture(scope="session")
 def shaft_model():
     """Free steel shaft, L = 1 m, R = 0.05 m (L/R = 20)."""
     from corrcore.wheelset import Rectangle, SolidGeometry, build_model

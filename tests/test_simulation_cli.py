@@ -4,6 +4,7 @@ errors (exit 2, no traceback), driven as a user would. Short cases: 8 bays (the 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -95,7 +96,7 @@ def test_no_traceback_from_the_console(tmp_path):
     """The real entry point, as a user types it: one line on stderr, exit 2."""
     p = subprocess.run([sys.executable, "-m", "corrcore.cli", "simulate", "--speed-kmh", "-1", "--wavelength-m",
                         "0.11", "--amplitude-m", "1e-4"], capture_output=True, text=True, cwd=str(tmp_path),
-                       env={**__import__("os").environ, "PYTHONPATH": str(__import__("pathlib").Path(__file__).parents[1])})
+                       env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])})
     assert p.returncode == 2
     assert "Traceback" not in p.stderr and p.stderr.count("\n") == 1
 

@@ -11,12 +11,12 @@ import threading
 
 import numpy as np
 import pytest
+from _simulation_fixtures import small_track  # noqa: E402
 
 from corrcore.errors import InputError
 from corrcore.simulation.evolution import evolve
 from corrcore.simulation.parameters import SimulationParameters
 from corrcore.simulation.roughness import sinusoid
-from _simulation_fixtures import small_track  # noqa: E402
 
 PARAMS = SimulationParameters(speed=142 / 3.6, dt=2e-5, lead_in=0.2)
 

@@ -12,7 +12,6 @@ import pytest
 import scipy.linalg
 
 from corrcore.simulation import _kernels as KN
-from _simulation_fixtures import small_stepper_factory  # noqa: E402,F401  (fixture)
 
 
 @pytest.mark.parametrize("journal_mass", [0.0, "table2"])

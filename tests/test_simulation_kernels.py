@@ -13,7 +13,6 @@ import pytest
 from corrcore.simulation import _kernels as KN
 from corrcore.track._kernels import railhead_rows as railhead_rows_kernel
 from corrcore.track.rail import railhead_rows
-from _simulation_fixtures import small_stepper_factory  # noqa: E402,F401  (fixture)
 
 
 @pytest.fixture(scope="module")
@@ -132,8 +131,17 @@ def test_creep_solve_converges_at_an_impact():
     from the edge of the traction bound."""
     from corrcore.contact import WheelRailContact
     from corrcore.simulation import _creep_kernels as CK
-    from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12,
-                                            MEM_J21, MEM_J22, N_MEMORY)
+    from corrcore.simulation.arrays import (
+        MEM_FX,
+        MEM_FX_BEFORE,
+        MEM_FY,
+        MEM_FY_BEFORE,
+        MEM_J11,
+        MEM_J12,
+        MEM_J21,
+        MEM_J22,
+        N_MEMORY,
+    )
     contact = WheelRailContact()
     law = contact.constants()
     speed, h = 40 / 3.6, 1e-5

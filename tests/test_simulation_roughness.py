@@ -63,6 +63,7 @@ def test_profile_of_another_length_than_the_track_is_refused(paper_model):
     """No silent stretching: a 1.0 m profile on a 1.2 m (2-bay) track is an InputError."""
     sys.path.insert(0, str(Path(__file__).parent))
     from _simulation_fixtures import small_track
+
     from corrcore.simulation.integrator import build
     from corrcore.simulation.parameters import SimulationParameters
     with pytest.raises(InputError, match=r"profile length = 1 m is not the cyclic track length 1.2 m"):

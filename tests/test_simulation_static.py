@@ -9,8 +9,7 @@ sys.path.insert(0, str(Path(__file__).parent))   # test helpers (_simulation_*.p
 
 import numpy as np
 import pytest
-
-from _simulation_fixtures import small_stepper_factory, small_track  # noqa: E402,F401  (fixture)
+from _simulation_fixtures import small_track
 
 
 @pytest.mark.parametrize("model", ["rigid", "rotating"])
@@ -62,6 +61,7 @@ def test_the_contact_reads_the_tracks_friction(paper_model):
     from corrcore.simulation.coupled import assemble
     from corrcore.simulation.parameters import SimulationParameters
     track = small_track(friction=0.2)
-    assert assemble(paper_model, track, SimulationParameters(friction=0.2, wheelset_model="rigid")).contact.friction == 0.2
+    system = assemble(paper_model, track, SimulationParameters(friction=0.2, wheelset_model="rigid"))
+    assert system.contact.friction == 0.2
     with pytest.raises(InputError, match=r"friction = 0.3 .* friction_coefficient = 0.2"):
         assemble(paper_model, track, SimulationParameters(wheelset_model="rigid"))

@@ -13,8 +13,20 @@ import math
 from numba import njit
 
 from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, I_MU, contact_step, hertz_normal_force
-from corrcore.simulation.arrays import (MEM_FX, MEM_FX_BEFORE, MEM_FY, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21,
-                                        MEM_J22, MEM_W1, MEM_W1_BEFORE, MEM_W2, MEM_W2_BEFORE)
+from corrcore.simulation.arrays import (
+    MEM_FX,
+    MEM_FX_BEFORE,
+    MEM_FY,
+    MEM_FY_BEFORE,
+    MEM_J11,
+    MEM_J12,
+    MEM_J21,
+    MEM_J22,
+    MEM_W1,
+    MEM_W1_BEFORE,
+    MEM_W2,
+    MEM_W2_BEFORE,
+)
 
 CREEP_TOL = 1e-4    # |F - f(w(F))|_1 <= CREEP_TOL * N: 10 N at 100 kN (docs/simulation.md)
 NEWTON_CALLS = 12   # FASTSIM calls of the Newton / Broyden creep solve before the bracketed one
@@ -186,14 +198,14 @@ def creep_forces_bracketed(F1, F2, bound, creep, h, mobility, f_last, speed, del
     mz = 0.0
     xi = 0.0
     eta = 0.0
-    for sweep in range(BRACKET_SWEEPS):
+    for _sweep in range(BRACKET_SWEEPS):
         for i in (1, 0):
             lo = -B
             hi = B
             g_lo = -B           # estimates (f_i ~ 0 at the ends): the first point is F_i = 0
             g_hi = B
             side = 0
-            for k in range(BRACKET_CALLS):
+            for _call in range(BRACKET_CALLS):
                 x = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
                 if i == 0:
                     F1 = x

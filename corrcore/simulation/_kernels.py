@@ -15,10 +15,10 @@ Contact forces at t_n come from Hertz (with the track's residual flexibility in 
 Newton per step) and FASTSIM (:func:`corrcore.contact._kernels.contact_step`). The creep velocities
 use this step's accelerations (springs at q_n, the normal forces of both contacts, the other
 contact's and the spin moment's last values), and this contact's creep forces implicitly
-(:func:`corrcore.simulation._creep_kernels.creep_forces`): an explicit creep force is unstable on the railhead's light torsion modes,
-and creep velocities from the last step's accelerations (v_n*) are unstable for dt >~ 2e-5 s once
-the creep damping is strong (low speed) - the mean of the half-step velocities is stable up to the
-leapfrog's own limit dt < 2 / omega_max. Archard wear is deposited with
+(:func:`corrcore.simulation._creep_kernels.creep_forces`): an explicit creep force is unstable on
+the railhead's light torsion modes, and creep velocities from the last step's accelerations (v_n*)
+are unstable for dt >~ 2e-5 s once the creep damping is strong (low speed) - the mean of the
+half-step velocities is stable up to the leapfrog's own limit dt < 2 / omega_max. Archard wear is deposited with
 :func:`corrcore.contact._kernels.archard_deposit`. The railhead rows are the track's
 (:func:`corrcore.track._kernels.railhead_rows`). Conventions: :mod:`corrcore.simulation.kinematics.creepage`.
 
@@ -234,7 +234,7 @@ def relative_velocity(c, wheelset, contact, rows, step, h, force, out):
     creep forces; the implicit creep solve corrects its own creep forces): wheel h W[c, c'] force[c'],
     W the wheelset's contact mobility; rail -h R R^T force[c] (unit modal masses)."""
     ws = wheelset
-    qw, qt = step.qw, step.qt
+    qw = step.qw
     vw, vt = step.vw_half, step.vt_half
     aw, at = step.aw, step.at
     off = contact.rail_offset[c]

@@ -7,7 +7,8 @@ CSR and the pads through the ring's structure (a DFT over the seats), so the tra
 explicit step costs ~10 us, against ~440 us for an implicit Newmark step with a dense inverse.
 The scheme (see corrcore.simulation._kernels):
 
-    v_n* = v_{n-1/2} + dt/2 a_{n-1};  a_n = f(t_n, q_n, v_n*, F_n);  v_{n+1/2} = v_{n-1/2} + dt a_n;  q_{n+1} = q_n + dt v_{n+1/2}
+    v_n* = v_{n-1/2} + dt/2 a_{n-1};  a_n = f(t_n, q_n, v_n*, F_n)
+    v_{n+1/2} = v_{n-1/2} + dt a_n;  q_{n+1} = q_n + dt v_{n+1/2}
 
 with the creep velocities at v_{n-1/2} + dt/2 a_n (the mean of the half-step velocities), implicit
 in the creep forces F_n (Newton on FASTSIM started from the Jacobian model of the last two steps,
@@ -33,8 +34,7 @@ import numpy as np
 
 from corrcore.contact._kernels import I_CFORCE
 from corrcore.simulation import _kernels as KN
-from corrcore.simulation.arrays import (MEM_N, N_MEMORY, Railhead, RunState, Stepping, WearMesh,
-                                        fastsim_fields)
+from corrcore.simulation.arrays import MEM_N, N_MEMORY, Railhead, RunState, Stepping, WearMesh, fastsim_fields
 from corrcore.simulation.coupled import CoupledSystem, StaticState, assemble, static_equilibrium
 from corrcore.units import KMH
 
@@ -177,9 +177,9 @@ def check_work(params, profile, passages: int) -> int:
     steps = (lead + passages) * per_passage
     if steps > MAX_STEPS:
         raise InputError(f"the run needs {steps:.3g} time steps ({lead:g} rings of lead-in + {passages} passages of "
-                         f"{per_passage:.3g} steps at speed {params.speed / KMH:g} km/h, dt {params.dt:g} s), more than "
-                         f"the limit of {MAX_STEPS:.3g} (about 5 min): raise the speed or dt, or shorten the ring, "
-                         "the lead-in or the run")
+                         f"{per_passage:.3g} steps at speed {params.speed / KMH:g} km/h, dt {params.dt:g} s), more "
+                         f"than the limit of {MAX_STEPS:.3g} (about 4 min): raise the speed or dt, or shorten the "
+                         "ring, the lead-in or the run")
     return int(steps)
 
 

@@ -153,7 +153,7 @@ class SimulationParameters:
         object.__setattr__(self, "wear_ny", int(self.wear_ny))
         object.__setattr__(self, "record_every", int(self.record_every))
 
-    def replace(self, **changes) -> "SimulationParameters":
+    def replace(self, **changes) -> SimulationParameters:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:

@@ -99,7 +99,7 @@ class RailProfile:
         hp = np.concatenate([self.height[rail], self.height[rail, :1]])
         return np.interp(np.mod(x, self.length), xp, hp)
 
-    def copy(self) -> "RailProfile":
+    def copy(self) -> RailProfile:
         return RailProfile(self.length, self.height.copy())
 
 

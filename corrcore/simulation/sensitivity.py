@@ -93,6 +93,7 @@ def lead_in_convergence(ws, rings=(1, 2, 4, 8, 16)) -> dict:
 
 def main(argv=None) -> int:
     import argparse
+
     from corrcore.wheelset import load_model
     ap = argparse.ArgumentParser(description="Growth sensitivity studies of docs/simulation.md")
     ap.add_argument("--out", required=True, help="JSON file for the figures")

@@ -98,7 +98,7 @@ class SimulationResult:
         return out
 
     @classmethod
-    def load(cls, path) -> "SimulationResult":
+    def load(cls, path) -> SimulationResult:
         """Read a file written by :meth:`save`."""
         from corrcore.simulation.parameters import PrimarySuspension
         with np.load(path, allow_pickle=False) as d:

@@ -98,7 +98,8 @@ def newmark_step(S, C, q, v, a, Q, h, q_new, v_new, a_new):
 def moving_load_loop(S, C, K, rail, load, dt, with_energy, q, v, a, out_u, out_v, out_energy, out_work, out_work_c):
     """March a constant railhead force moving at x0 + speed t over the track.
 
-    ``rail``: RailheadModes; ``load``: corrcore.track.moving_load.MovingLoad (rail offset = first index
+    ``rail``: RailheadModes
+    ``load``: corrcore.track.moving_load.MovingLoad (rail offset = first index
     of the loaded rail's block in q, x0, speed, force F_y, F_z, lateral offset on the head).
     q, v, a: initial state (overwritten with the final one). Outputs per time level i = 0..n (length
     n+1): railhead (u_y, u_z) and velocities under the load (modal part), stored energy
@@ -112,7 +113,9 @@ def moving_load_loop(S, C, K, rail, load, dt, with_energy, q, v, a, out_u, out_v
     Fz = load.force_z
     rows = np.empty((5, n_rail))
     Q = np.zeros(n)
-    q1 = np.empty(n); v1 = np.empty(n); a1 = np.empty(n)
+    q1 = np.empty(n)
+    v1 = np.empty(n)
+    a1 = np.empty(n)
     nt = out_u.shape[0]
     railhead_rows(rail, load.x0, load.y_offset, rows)
     Q_old = np.zeros(n)
@@ -131,15 +134,24 @@ def moving_load_loop(S, C, K, rail, load, dt, with_energy, q, v, a, out_u, out_v
             dw = 0.0
             for j in range(n):
                 dw += 0.5 * (q1[j] - q[j]) * (Q[j] + Q_old[j])
-                q[j] = q1[j]; v[j] = v1[j]; a[j] = a1[j]
+                q[j] = q1[j]
+                v[j] = v1[j]
+                a[j] = a1[j]
                 Q_old[j] = Q[j]
             out_work[i] = out_work[i - 1] + dw
-        uy = 0.0; uz = 0.0; vy = 0.0; vz = 0.0
+        uy = 0.0
+        uz = 0.0
+        vy = 0.0
+        vz = 0.0
         for j in range(n_rail):
-            uy += rows[1, j] * q[offset + j]; uz += rows[2, j] * q[offset + j]
-            vy += rows[1, j] * v[offset + j]; vz += rows[2, j] * v[offset + j]
-        out_u[i, 0] = uy; out_u[i, 1] = uz
-        out_v[i, 0] = vy; out_v[i, 1] = vz
+            uy += rows[1, j] * q[offset + j]
+            uz += rows[2, j] * q[offset + j]
+            vy += rows[1, j] * v[offset + j]
+            vz += rows[2, j] * v[offset + j]
+        out_u[i, 0] = uy
+        out_u[i, 1] = uz
+        out_v[i, 0] = vy
+        out_v[i, 1] = vz
         power = Fy * vy + Fz * vz
         if i > 0:
             out_work_c[i] = out_work_c[i - 1] + 0.5 * dt * (power + power_old)

@@ -311,8 +311,8 @@ def railhead_modes(modes: RailModes) -> RailheadModes:
                          np.ascontiguousarray(np.concatenate([m.rotation for m in ms]), float),
                          np.concatenate([np.full(m.count, i, np.int64) for i, m in enumerate(ms)]),
                          np.concatenate([m.n for m in ms]).astype(np.int64),
-                         int(max(int(m.n.max(initial=0)) for m in ms)), float(sec.head_above_shear_centre), float(sec.head_above_neutral_axis),
-                         float(ms[0].length))
+                         int(max(int(m.n.max(initial=0)) for m in ms)), float(sec.head_above_shear_centre),
+                         float(sec.head_above_neutral_axis), float(ms[0].length))
 
 
 def railhead_rows(modes: RailheadModes, x: float, e: float) -> np.ndarray:
