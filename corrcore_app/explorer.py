@@ -1,415 +1,308 @@
-"""The Corrugation Explorer: a ``pn.viewable.Viewer`` whose ``param`` state drives every view.
+"""The Corrugation Explorer's view: a thin ``pn.viewable.Viewer`` over :class:`corrcore_app.state.ExplorerState`.
 
-Set parameters (in Python, or through the sidebar widgets) and the views follow:
-``explorer.speed_kmh = 142`` moves the Campbell speed line and recomputes the receptance only.
-Without a server (tests, notebooks) every update runs synchronously; in a served session the
-slow ones (a new wheelset model, a new track model) run in a worker thread and are applied to the
-session's document when done, so one session never blocks another; a new wheelset model is built in
-a child process with memory and time limits (:mod:`corrcore_app.builds`). An input the solver
-rejects (:class:`corrcore.errors.InputError`, the user's mistake) shows its message; anything else
-is logged with its traceback and shown as "Internal error: ... (logged)". Either way a notification
-and the alert above the plots appear, the last good result stays on screen and the wheelset
-selectors return to what the plots show.
+The view owns the Bokeh figures (:mod:`corrcore_app.plots`), the widgets (built from the state's
+parameters), the session's 3D server (:mod:`corrcore_app.viewer3d`) and the page
+(:mod:`corrcore_app.layout`). It binds them to the state with ``@param.depends("state....")`` and
+parameter references, and it computes nothing: widgets set the state's inputs, the state's results
+fill the figures.
+
+Where things run in a served session: the state's computations run in a per-session
+:class:`corrcore_app.engine.ThreadEngine`; their results (and every step of a run) come back on the
+session's next tick, under the document lock, where the bindings here update the figures. The first
+render is light: the page is sent at once with its plots empty and "Computing ..." in the status line,
+while the state computes in the background; results that are ready before the page has loaded in the
+browser wait for it (``pn.state.onload``) and then fill the plots. Wheelset builds and wear runs
+are child processes (:mod:`corrcore_app.builds`, :mod:`corrcore_app.wear`). Without a server
+(notebooks, tests) the state computes at once.
 """
 
 from __future__ import annotations
 
-import functools
 import logging
+import threading
+
 import panel as pn
 import param
 
-from corrcore.wheelset.model import DEFAULT_DAMPING_RATIO
-
-from corrcore.errors import InputError
 from corrcore_app import compute as C
+from corrcore_app.inputs import CASES
+from corrcore_app.layout import main_area, runs_panel, sidebar
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
-from corrcore_app.layout import CASES, ExplorerLayout, simulation_available  # noqa: F401 (re-exported)
-from corrcore_app.runner import RunCache, StudyRunner
-from corrcore_app.runs import STUDY_FACTORS, ExplorerRuns  # noqa: F401 (re-exported)
+from corrcore_app.state import LANES, ExplorerState, slow_computing, status_markdown
 from corrcore_app.viewer3d import DISPLAY_HZ
 
 log = logging.getLogger(__name__)
 
-# finished runs, shared by every session of the process (keys hold every parameter of a run);
-# a track study is about 7 x 10 kB, a 100-simulation wear run about 10 MB
-_SHARED_STUDIES = RunCache(max_entries=32, max_bytes=32 * 2**20)
-_SHARED_WEAR = RunCache(max_entries=16, max_bytes=256 * 2**20)
+
+def _served_document():
+    """The session's Bokeh document when running in a Panel server session, else None."""
+    doc = pn.state.curdoc
+    return doc if doc is not None and doc.session_context is not None else None
 
 
-@functools.lru_cache(maxsize=4)
-def _animator(key: str):
-    from corrcore.wheelset.shapes3d import ModeAnimator
-    from corrcore_app.viewer3d import surface_vertices
-    model = C.wheelset_model(key)
-    vertices, faces = surface_vertices(model, key)
-    return ModeAnimator(model, vertices), faces
+def scene_caption(spec) -> str:
+    if spec is None:
+        return ""
+    return (f"{spec.caption}. Seen from the fixed frame, slowed down so the wave does {DISPLAY_HZ:g} cycle per "
+            f"second; the orange ball is a point of the wheel, turning at the spin {spec.spin:.1f} rad/s on the "
+            "same time scale.")
 
 
-class CorrugationExplorer(ExplorerLayout, ExplorerRuns, pn.viewable.Viewer):
-    """Campbell diagram, receptances, track receptance, 3D modes and background runs."""
+class CorrugationExplorer(pn.viewable.Viewer):
+    """Campbell diagram, receptances, track receptance, 3D modes and background runs of one state."""
 
-    speed_kmh = param.Number(100.0, bounds=C.SPEED_RANGE_KMH, step=1.0, label="Speed V (km/h)")
-    wavelength_cm = param.Number(11.0, bounds=(2.0, 30.0), step=0.1, label="Roughness wavelength (cm)")
-    amplitude_um = param.Number(100.0, bounds=(0.0, 1000.0), step=1.0, label="Roughness amplitude (um)")
-    pad_stiffness_MN_m = param.Number(350.0, bounds=(20.0, 2000.0), step=10.0, label="Railpad stiffness (MN/m)")
-    pad_damping_kNs_m = param.Number(50.0, bounds=(0.0, 500.0), step=5.0, label="Railpad damping (kN s/m)")
-    ballast_stiffness_MN_m = param.Number(100.0, bounds=(10.0, 1000.0), step=5.0,
-                                          label="Ballast stiffness per rail seat (MN/m)")
-    ballast_damping_kNs_m = param.Number(200.0, bounds=(0.0, 1000.0), step=10.0,
-                                         label="Ballast damping per rail seat (kN s/m)")
-    sleeper_spacing_m = param.Number(C.TABLE1.sleeper.spacing, bounds=(0.4, 0.9), step=0.01, label="Sleeper spacing (m)")
-    sleeper_mass_kg = param.Number(324.0, bounds=(100.0, 600.0), step=2.0, label="Sleeper mass (kg)")
-    model_kind = param.Selector(objects=list(C.MODEL_KINDS), default="rotating flexible", label="Wheelset model")
-    damping_percent = param.Number(100 * DEFAULT_DAMPING_RATIO, bounds=(0.0, 5.0), step=0.01,
-                                   label="Modal damping (% of critical)")
-    stress_stiffening = param.Boolean(True, label="Stress stiffening (off: paper eq. 39 as printed)")
-    geometry = param.Selector(objects=list(C.PRESETS), default="paper", label="Geometry")
-    uploaded = param.Dict(default=None, precedence=-1, doc="uploaded geometry (JSON form)")
-    n_simulations = param.Integer(100, bounds=(1, 1000), label="Wear: number of simulations")
-    wear_factor = param.Number(1000.0, bounds=(1.0, 1e5), label="Wear: factor per simulation (passages)")
-    mode = param.Selector(objects=[], label="Mode (or click a Campbell branch)")
-    both_waves = param.Boolean(True, label="Backward and forward waves side by side")
-    amplitude_percent = param.Number(4.0, bounds=(0.0, 20.0), step=0.5, label="3D amplitude (% of radius)")
-    playing = param.Boolean(True, label="Play")
-    color_by_displacement = param.Boolean(True, label="Colour by |displacement|")
-    study_parameter = param.Selector(objects=list(C.TRACK_STUDY_PARAMETERS), label="Study: track parameter")
-    n_bays = param.Integer(11, constant=True, label="Cyclic track bays (from wavelength and spacing)")
-    error = param.String("", constant=False, doc="last error message shown ('' when the last input was good)")
-    busy = param.Boolean(False, doc="a background computation is running")
+    state = param.ClassSelector(class_=ExplorerState, constant=True, doc="what is set and what is shown")
 
-    def __init__(self, viewer3d: bool = True, **params):
-        super().__init__(**params)
+    def __init__(self, state: ExplorerState | None = None, viewer3d: bool = True, **inputs):
+        """``state``: the state to show (default: a new one with ``inputs``, computing in the background
+        when served); ``viewer3d``: open a 3D server for the page."""
+        self._doc = _served_document()
+        self._closed = False                       # the session has ended: no more page updates
+        self._loaded = False                       # the page has loaded in the browser
+        self._early: list = []                     # deliveries waiting for the page to load
+        self._deliveries = threading.Lock()
         self._use_3d = viewer3d
         self._hub = None
-        self._doc = None
-        self._pool = None
-        self._versions: dict[str, int] = {}
+        if state is None:
+            from corrcore_app.engine import ThreadEngine
+            engine = ThreadEngine(self._deliver, LANES) if self._doc is not None else None
+            state = ExplorerState(engine=engine, **inputs)
+        elif inputs:
+            state.param.update(**inputs)
         self.campbell = CampbellPlot()
         self.receptance = ReceptancePlot()
         self.track = TrackPlot()
-        self.study = StudyPlot(title="Track what-if: midspan receptance as the parameter varies")
-        self.runner = StudyRunner(cache=_SHARED_STUDIES)
-        self.wear = WearPlots()
-        self.wear_runner = StudyRunner(cache=_SHARED_WEAR)
-        self.wear_results: list = []
-        self.campbell_result = None
-        self.receptance_now = self.receptance_rest = self.track_curves = None
-        self.study_results: list = []
-        self._labels: list[str] = []
-        self._model_key: str | None = None
-        self._shown_selection: tuple | None = None     # (geometry, uploaded, model_kind, stress) on screen
-        self._closed = False                           # the session has ended: no more page updates
+        self.study_plot = StudyPlot(title="Track what-if: midspan receptance as the parameter varies")
+        self.wear_plots = WearPlots()
         self.campbell.lines.selected.on_change("indices", self._on_branch_tap)
-        self._scene_caption = pn.pane.Markdown("", css_classes=["corrcore-scene-caption"], sizing_mode="stretch_width")
-        self._alert = pn.pane.Alert("", alert_type="danger", visible=False, css_classes=["corrcore-error"])
-        self._status = pn.pane.Markdown("", css_classes=["corrcore-status"])
-        self._progress = pn.indicators.Progress(value=0, max=100, visible=False, sizing_mode="stretch_width",
-                                                css_classes=["corrcore-progress"])
-        self._run_button = pn.widgets.Button(label="Run track study", color="success",
-                                             css_classes=["corrcore-run"])
-        self._cancel_button = pn.widgets.Button(label="Cancel", color="warning", disabled=True,
-                                                css_classes=["corrcore-cancel"])
-        self._run_button.on_click(self.run_study)
-        self._cancel_button.on_click(self.cancel_study)
-        self._study_status = pn.pane.Markdown("", css_classes=["corrcore-study-status"])
-        self._wear_button = pn.widgets.Button(label="Run wear simulation", color="success",
-                                              css_classes=["corrcore-wear-run"])
-        self._wear_cancel = pn.widgets.Button(label="Cancel", color="warning", disabled=True,
-                                              css_classes=["corrcore-wear-cancel"])
-        self._wear_button.on_click(self.run_wear)
-        self._wear_cancel.on_click(lambda e: self.wear_runner.cancel())
-        self._wear_progress = pn.indicators.Progress(value=0, max=100, visible=False, sizing_mode="stretch_width",
-                                                     css_classes=["corrcore-wear-progress"])
-        self._wear_status = pn.pane.Markdown("", css_classes=["corrcore-wear-status"])
-        self._wear_growth = pn.pane.Markdown("", css_classes=["corrcore-wear-growth"], sizing_mode="stretch_width")
-        self.case_growth: dict = {}          # paper-case label -> growth figures of its last finished run
-        self.param.watch(self._update_wheelset, ["geometry", "uploaded", "model_kind", "stress_stiffening"])
-        self.param.watch(self._update_speed, ["speed_kmh"])
-        self.param.watch(self._update_damping, ["damping_percent"])
-        self.param.watch(self._update_wavelength, ["wavelength_cm"])
-        self.param.watch(self._update_track, ["pad_stiffness_MN_m", "pad_damping_kNs_m", "ballast_stiffness_MN_m",
-                                              "ballast_damping_kNs_m", "sleeper_spacing_m", "sleeper_mass_kg"])
-        self.param.watch(self._update_mode, ["mode", "both_waves"])
-        self.param.watch(self._update_scene_options, ["amplitude_percent", "playing", "color_by_displacement"])
-        self._last_track_inputs = None
-        self._initialised = False
+        super().__init__(state=state)
 
-    # -- plumbing -----------------------------------------------------------------------------
-    def _run(self, kind: str, compute, apply, on_error=None) -> None:
-        """compute() then apply(result); in a served session compute runs in a worker thread and
-        only the newest request of each kind is applied. Errors keep the last good result (and call
-        ``on_error()``)."""
-        if self._doc is None:
-            try:
-                apply(compute())
-                self._clear_error()
-            except Exception as exc:
-                self._report(exc)
-                if on_error is not None:
-                    on_error()
-            return
-        version = self._versions[kind] = self._versions.get(kind, 0) + 1
-        self.busy = True
+    @property
+    def hub(self):
+        """The session's viser server and scene (corrcore_app.viewer3d.ViserHub), once view3d() opened it."""
+        return self._hub
 
-        def work():
-            try:
-                result, exc = compute(), None
-            except Exception as e:  # reported on the session's thread
-                result, exc = None, e
-            self._schedule(functools.partial(self._finish, kind, version, apply, result, exc, on_error))
-        self._pool.submit(work)
-
-    def _finish(self, kind, version, apply, result, exc, on_error=None) -> None:
-        self.busy = False
-        if self._versions.get(kind) != version:
-            return  # superseded by a newer request
-        if exc is None:
-            try:
-                apply(result)
-                self._clear_error()
-                return
-            except Exception as e:
-                exc = e
-        self._report(exc)
-        if on_error is not None:
-            on_error()
-
-    def _report(self, exc: Exception) -> None:
-        """Show an error: an InputError's message is the user's; anything else is a bug, logged with
-        its traceback (and the child process's) and shown as an internal error."""
-        if isinstance(exc, InputError):
-            msg = str(exc)
-        else:
-            child = getattr(exc, "child_traceback", "")
-            log.error("internal error in the Corrugation Explorer%s", f"; in the child process:\n{child}" if child else "",
-                      exc_info=exc)
-            what = str(exc) if hasattr(exc, "child_traceback") else f"{type(exc).__name__}: {exc}"
-            msg = f"Internal error: {what} (logged); the last good result is kept."
-        self.error = msg
-        self._alert.object = msg
-        self._alert.visible = True
-        if pn.state.notifications is not None and self._doc is not None and not self._closed:
-            pn.state.notifications.error(msg, duration=8000)
-
-    def _clear_error(self) -> None:
-        if self.error:
-            self.error = ""
-            self._alert.visible = False
-
-    def initialise(self) -> "CorrugationExplorer":
-        """Compute every view once (called by the page, or by hand without a server)."""
-        if not self._initialised:
-            self._initialised = True
-            self.campbell.set_excitation(C.excitation_line(self.wavelength_cm))
-            self._update_wheelset()
-            self._update_wavelength()
+    def initialise(self) -> CorrugationExplorer:
+        """Start the state's computations (done by the page itself once it has loaded)."""
+        self.state.initialise()
         return self
 
-    # -- wheelset ---------------------------------------------------------------------------
-    def _key(self) -> str:
-        return C.geometry_key(self.geometry, self.uploaded)
-
-    def _update_wheelset(self, *events) -> None:
-        try:
-            key = self._key()
-        except InputError as exc:
-            self._report(exc)
-            self._revert_wheelset()
-            return
-        kind, stress = self.model_kind, self.stress_stiffening
-        selection = (self.geometry, self.uploaded, kind, stress)
-        if self._model_key is not None and self._shown_selection is not None and \
-                (key, kind, stress) == (self._model_key, *self._shown_selection[2:]):
-            self._versions["wheelset"] = self._versions.get("wheelset", 0) + 1   # drop a pending other one
-            return                       # already on screen (e.g. the selectors were reverted)
-        speed, damping = self.speed_kmh, self.damping_percent
-
-        def compute():
-            result = C.campbell_diagram(key, kind, stress)
-            now = C.wheel_receptance(key, speed, kind, stress, damping)
-            rest = C.wheel_receptance(key, 0.0, kind, stress, damping)
-            return key, result, now, rest
-
-        def apply(out):
-            key, result, now, rest = out
-            self._model_key, self.campbell_result = key, result
-            self._shown_selection = selection
-            self.receptance_now, self.receptance_rest = now, rest
-            self._labels = C.branch_labels(result)
+    # -- the state's results into the figures ------------------------------------------------------
+    @param.depends("state.campbell", watch=True, on_init=True)
+    def _show_campbell(self) -> None:
+        result = self.state.campbell
+        if result is not None:
             self.campbell.set_diagram(C.campbell_lines(result), C.crossing_points(result))
-            self.campbell.set_speed(self.speed_kmh)
-            self.receptance.set_curves(now, rest)
-            choices = [lb for lb, b in zip(self._labels, result.branches) if not b.rigid] or self._labels
-            keep = self.mode if self.mode in choices else choices[min(len(choices) - 1, 2 * 5)]
-            self.param.mode.objects = choices
-            with param.discard_events(self):
-                self.mode = keep
-            self._status.object = self._describe()
-            self._update_mode()
-        self._run("wheelset", compute, apply, on_error=self._revert_wheelset)
 
-    def _revert_wheelset(self) -> None:
-        """After a failed wheelset update: the selectors show again what the plots show (the
-        geometry choice offers "uploaded" only while a good upload is on hand)."""
-        if self._shown_selection is None:
-            return
-        geometry, uploaded, kind, stress = self._shown_selection
-        self.param.update(geometry=geometry, uploaded=uploaded, model_kind=kind, stress_stiffening=stress)
-        self.param.geometry.objects = list(C.PRESETS) + (["uploaded"] if uploaded is not None else [])
+    @param.depends("state.speed_kmh", watch=True, on_init=True)
+    def _show_speed(self) -> None:
+        self.campbell.set_speed(self.state.speed_kmh)
 
-    def _update_speed(self, *events) -> None:
-        self.campbell.set_speed(self.speed_kmh)
-        self._update_excitation_markers()
-        if self._model_key is None:
-            return
-        key, speed = self._model_key, self.speed_kmh
-        args = (self.model_kind, self.stress_stiffening, self.damping_percent)
+    @param.depends("state.excitation", "state.excitation_hz", watch=True, on_init=True)
+    def _show_excitation(self) -> None:
+        if self.state.excitation is not None:
+            self.campbell.set_excitation(self.state.excitation)
+        if self.state.excitation_hz is not None:
+            self.receptance.set_excitation(self.state.excitation_hz)
+            self.track.set_excitation(self.state.excitation_hz)
 
-        def apply(now):
-            self.receptance_now = now
-            self.receptance.set_curves(now=now)
-            self._ui(self._update_mode)      # after the plots' update has gone out
-        self._run_now(lambda: C.wheel_receptance(key, speed, *args), apply)
+    @param.depends("state.receptance_now", watch=True, on_init=True)
+    def _show_receptance_now(self) -> None:
+        self.receptance.set_curves(now=self.state.receptance_now)
 
-    def _run_now(self, compute, apply) -> None:
-        """Fast updates (tens of ms) run on the session's thread: no round trip through a worker."""
-        try:
-            apply(compute())
-            self._clear_error()
-        except Exception as exc:
-            self._report(exc)
+    @param.depends("state.receptance_rest", watch=True, on_init=True)
+    def _show_receptance_rest(self) -> None:
+        self.receptance.set_curves(rest=self.state.receptance_rest)
 
-    def _update_damping(self, *events) -> None:
-        if self._model_key is None:
-            return
-        key, speed = self._model_key, self.speed_kmh
-        args = (self.model_kind, self.stress_stiffening, self.damping_percent)
-
-        def apply(out):
-            self.receptance_now, self.receptance_rest = out
-            self.receptance.set_curves(*out)
-        self._run_now(lambda: (C.wheel_receptance(key, speed, *args), C.wheel_receptance(key, 0.0, *args)), apply)
-
-    def _on_branch_tap(self, attr, old, new) -> None:
-        if new and self.campbell_result is not None:
-            label = self._labels[new[0]]
-            if label in self.param.mode.objects:
-                self.mode = label
-
-    # -- roughness and track ------------------------------------------------------------------
-    def _update_excitation_markers(self) -> None:
-        try:
-            f = C.excitation_hz(self.speed_kmh, self.wavelength_cm)
-        except InputError as exc:
-            self._report(exc)
-            return
-        self.receptance.set_excitation(f)
-        self.track.set_excitation(f)
-
-    def _update_wavelength(self, *events) -> None:
-        try:
-            line = C.excitation_line(self.wavelength_cm)
-            self.campbell.set_excitation(line)
-            self._update_excitation_markers()
-        except InputError as exc:
-            self._report(exc)
-            return
-        if not self._sync_bays():
-            return
-        self._clear_error()
-        self._update_track()
-
-    def _sync_bays(self) -> bool:
-        """Set n_bays so the roughness is periodic on the cyclic track; False (reported) if impossible."""
-        try:
-            n_bays, _ = C.periodic_bays(self.wavelength_cm, self.sleeper_spacing_m)
-        except InputError as exc:
-            self._report(exc)
-            return False
-        with param.edit_constant(self):
-            self.n_bays = n_bays
-        return True
-
-    def track_inputs(self) -> C.TrackInputs:
-        return C.TrackInputs(self.pad_stiffness_MN_m, self.pad_damping_kNs_m, self.ballast_stiffness_MN_m,
-                             self.ballast_damping_kNs_m, self.sleeper_spacing_m, self.sleeper_mass_kg, self.n_bays)
-
-    def _update_track(self, *events) -> None:
-        if events and any(e.name == "sleeper_spacing_m" for e in events) and not self._sync_bays():
-            return
-        inputs = self.track_inputs()
-        if inputs == self._last_track_inputs:
-            return
-
-        def apply(curves):
-            self._last_track_inputs, self.track_curves = inputs, curves
+    @param.depends("state.track_curves", watch=True, on_init=True)
+    def _show_track(self) -> None:
+        curves, inputs = self.state.track_curves, self.state.track_shown
+        if curves is not None:
             self.track.set_curves(curves)
             self.track.figure.title.text = (f"Track receptance (vertical, railhead), infinite periodic track, "
                                             f"sleepers every {inputs.sleeper_spacing_m:g} m")
-        self._run("track", lambda: C.track_receptance_curves(inputs), apply)
 
-    # -- 3D view --------------------------------------------------------------------------------
-    def _branch(self):
-        if self.campbell_result is None or self.mode not in self._labels:
-            return None
-        return self.campbell_result.branches[self._labels.index(self.mode)]
-
-    def scene_spec(self):
-        """The SceneSpec of the selected mode at the current speed (None without a diagram)."""
-        from corrcore_app.viewer3d import wave_views
-        branch = self._branch()
-        if branch is None:
-            return None
-        animator, _ = _animator(self._model_key)
-        model = animator.model
-        return wave_views(animator, branch, self.campbell_result.speed_rad_s, C.spin_rad_s(model, self.speed_kmh),
-                          self.stress_stiffening, self.both_waves)
-
-    def _update_mode(self, *events) -> None:
-        if self._hub is None:
+    @param.depends("state.study.results", watch=True, on_init=True)
+    def _show_study(self) -> None:
+        results, parameter = self.state.study.results, self.state.study.parameter
+        if not results:
+            self.study_plot.clear()
             return
-        try:
-            animator, faces = _animator(self._model_key)
-            if self._hub.geometry_key != self._model_key:
-                model = animator.model
-                self._hub.scene.set_geometry(animator.vertices, faces, model.geometry.r_outer,
-                                             max(model.geometry.contact_points(), key=lambda p: p[1]))
-                self._hub.geometry_key = self._model_key
-            spec = self.scene_spec()
-            self._hub.scene.show(spec)
-            if spec is not None:
-                self._scene_caption.object = (f"{spec.caption}. Seen from the fixed frame, slowed down so the wave "
-                                              f"does {DISPLAY_HZ:g} cycle per second; the orange ball is a point of "
-                                              f"the wheel, turning at the spin {spec.spin:.1f} rad/s on the same "
-                                              f"time scale.")
-        except Exception as exc:
-            self._report(exc)
+        self.study_plot.set_lines([r["f"] for r in results], [r["midspan"] for r in results],
+                                  [f"{parameter} = {r['value']:.4g}" for r in results])
 
-    def _update_scene_options(self, *events) -> None:
+    @param.depends("state.wear.forces", watch=True, on_init=True)
+    def _show_wear_forces(self) -> None:
+        self.wear_plots.set_forces(self.state.wear.forces)
+
+    @param.depends("state.wear.rigid", watch=True, on_init=True)
+    def _show_wear_rigid(self) -> None:
+        self.wear_plots.set_forces(self.state.wear.rigid, rigid=True)
+
+    @param.depends("state.wear.passage", watch=True, on_init=True)
+    def _show_wear_passage(self) -> None:
+        self.wear_plots.set_passage(self.state.wear.passage)
+
+    @param.depends("state.wear.profiles", watch=True, on_init=True)
+    def _show_wear_profiles(self) -> None:
+        self.wear_plots.set_profiles(self.state.wear.profiles)
+
+    @param.depends("state.error", watch=True)
+    def _notify(self) -> None:
+        if self.state.error and self._doc is not None and not self._closed and pn.state.notifications is not None:
+            pn.state.notifications.error(self.state.error, duration=8000)
+
+    def _on_branch_tap(self, attr, old, new) -> None:
+        if new:
+            self.state.select_branch(new[0])
+
+    # -- 3D -----------------------------------------------------------------------------------------
+    @param.depends("state.scene", "state.scene_mesh", watch=True)
+    def _show_scene(self) -> None:
+        hub, mesh = self._hub, self.state.scene_mesh
+        if hub is None or mesh is None:
+            return
+        if hub.geometry_key != mesh.key:
+            hub.scene.set_geometry(mesh.vertices, mesh.faces, mesh.r_outer, mesh.contact)
+            hub.geometry_key = mesh.key
+        hub.scene.show(self.state.scene)
+
+    @param.depends("state.amplitude_percent", "state.playing", "state.color_by_displacement", watch=True)
+    def _scene_options(self) -> None:
         if self._hub is None:
             return
         scene = self._hub.scene
-        scene.amplitude = self.amplitude_percent / 100.0
-        scene.playing = self.playing
-        scene.color_by_displacement = self.color_by_displacement
+        scene.amplitude = self.state.amplitude_percent / 100.0
+        scene.playing = self.state.playing
+        scene.color_by_displacement = self.state.color_by_displacement
         scene.redraw()
 
-    # -- background runs ---------------------------------------------------------------------
-    def _ui(self, fn, *args) -> None:
-        """Apply a change to the page: directly without a server, else on the session's document
-        (with its lock; callable from any thread or coroutine); nothing once the session has ended."""
-        if self._doc is None:
-            fn(*args)
-        else:
-            self._schedule(functools.partial(fn, *args))
+    def _page_host(self) -> str:
+        try:
+            return pn.state.location.hostname or "localhost"
+        except Exception:
+            return "localhost"
 
-    def _schedule(self, callback) -> None:
-        """``callback`` on the session's next tick, unless the session has ended (a closed tab)."""
+    def view3d(self):
+        """The session's own 3D view: a viser server of its own (corrcore_app.viewer3d.open_hub)."""
+        from corrcore_app.viewer3d import open_hub, viser_url
+        if self._hub is None:
+            self._hub = open_hub()
+        url = viser_url(self._page_host(), self._hub.port)
+        frame = pn.pane.HTML(f'<iframe src="{url}" title="3D view" '
+                             f'style="width:100%;height:440px;border:0" class="corrcore-viser"></iframe>',
+                             sizing_mode="stretch_width", height=450)
+        caption = pn.pane.Markdown(pn.bind(scene_caption, self.state.param.scene),
+                                   css_classes=["corrcore-scene-caption"], sizing_mode="stretch_width")
+        controls = pn.Param(self.state.param, parameters=["mode", "both_waves", "amplitude_percent", "playing",
+                                                          "color_by_displacement"], show_name=False,
+                            sizing_mode="stretch_width")
+        self._scene_options()
+        self._show_scene()
+        self.state.show_3d = True
+        return pn.Column(frame, caption, controls, sizing_mode="stretch_width")
+
+    # -- page -----------------------------------------------------------------------------------------
+    def _alert(self):
+        return pn.pane.Alert(self.state.param.error, alert_type="danger", css_classes=["corrcore-error"],
+                             visible=self.state.param.error.rx.bool())
+
+    def _status(self):
+        return pn.pane.Markdown(pn.bind(status_markdown, self.state.param.status, self.state.param.computing),
+                                css_classes=["corrcore-status"])
+
+    def _on_upload(self, event) -> None:
+        self.state.upload(event.new)
+
+    def __panel__(self):
+        self.state.initialise()
+        return pn.Column(self._alert(), self._status(),
+                         pn.pane.Bokeh(self.campbell.figure, sizing_mode="stretch_width"),
+                         pn.pane.Bokeh(self.receptance.figure, sizing_mode="stretch_width"),
+                         pn.pane.Bokeh(self.track.figure, sizing_mode="stretch_width"), sizing_mode="stretch_width")
+
+    def page(self):
+        """The served page (BootstrapTemplate, no font or CDN request): sent at once, filled as the
+        state's background computations finish."""
+        if self._doc is not None:
+            from bokeh.events import ConnectionLost
+            self._doc.on_session_destroyed(self._session_closed)
+            self._doc.on_event(ConnectionLost, self._connection_lost)
+            pn.state.onload(self._page_loaded)
+        speed = pn.widgets.FloatSlider.from_param(self.state.param.speed_kmh, sizing_mode="stretch_width")
+        speed.jslink(self.campbell.speed, value="location")     # the speed line follows in the browser at once
+        upload = pn.widgets.FileInput(accept=".json", sizing_mode="stretch_width", label="Upload geometry (JSON)")
+        upload.param.watch(self._on_upload, "value")
+        cases = []
+        for name in CASES:
+            button = pn.widgets.Button(label=name, color="primary", sizing_mode="stretch_width")
+            button.on_click(lambda event, name=name: self.state.choose_case(name))
+            cases.append(button)
+        # spins while a slow computation runs (a new model); changing it re-lays out the page in the browser
+        # (measured: the speed line's redraw went from 150 to 430 ms when it followed every receptance)
+        spinner = pn.indicators.LoadingSpinner(value=pn.bind(slow_computing, self.state.param.computing), size=20)
+        view3d = self.view3d() if self._use_3d else pn.pane.Markdown("3D view off")
+        main = main_area(pn.Column(self._alert(), pn.Row(spinner, self._status()), sizing_mode="stretch_width"),
+                         self.campbell.figure, view3d, self.receptance.figure, self.track.figure,
+                         runs_panel(self.state, self.study_plot, self.wear_plots))
+        self.state.initialise()                   # starts the background work; its results wait for the page
+        # one root per area: Bokeh recomputes the document's model graph once per root added (1.2 s for
+        # 24 roots, on the event loop, for every new session)
+        return pn.template.BootstrapTemplate(title="Corrugation Explorer", sidebar_width=330,
+                                             sidebar=[pn.Column(*sidebar(self.state, speed, upload, cases),
+                                                                sizing_mode="stretch_width")],
+                                             main=[pn.Column(*main, sizing_mode="stretch_width")])
+
+    # -- the session --------------------------------------------------------------------------------
+    def _deliver(self, callback) -> None:
+        """``callback`` on the session's next tick, with its document lock (what the state's engine hands
+        in), once the page has loaded; nothing once the session has ended. Callable from any thread."""
+        with self._deliveries:
+            if not self._loaded:
+                self._early.append(callback)
+                return
+            self._next_tick(callback)
+
+    def _page_loaded(self) -> None:
+        with self._deliveries:                    # in order: what came early, then what comes now
+            self._loaded = True
+            early, self._early = self._early, []
+            for callback in early:
+                self._next_tick(callback)
+
+    def _next_tick(self, callback) -> None:
         if self._closed:
             return
+        from panel.io.state import set_curdoc
+        doc = self._doc
+
+        def run():
+            if self._closed:
+                return
+            with set_curdoc(doc):
+                try:
+                    callback()
+                except Exception:
+                    log.exception("updating the Corrugation Explorer page failed")
         try:
-            self._doc.add_next_tick_callback(callback)
+            doc.add_next_tick_callback(run)
         except Exception:
             if not self._closed:       # the document went away under us only if the session ended
                 raise
+
+    def _connection_lost(self, event) -> None:
+        """The tab closed (its websocket): end the session's work now, not when Bokeh discards the
+        session (15 - 30 s later). The app does not enable Panel's reconnect."""
+        self.end_session()
+
+    def _session_closed(self, context) -> None:
+        self.end_session()
+
+    def end_session(self) -> None:
+        """Stop the session's runs (a wear process ends within a poll), its computations, its 3D scene
+        and viser server; no page update after this. Idempotent."""
+        self._closed = True
+        self.state.close()
+        if self._hub is not None:
+            from corrcore_app.viewer3d import close_hub
+            close_hub(self._hub)

@@ -8,7 +8,7 @@ whose location alone changes. Every model the browser tests look up has a ``name
 from __future__ import annotations
 
 import numpy as np
-from bokeh.models import (ColumnDataSource, HoverTool, LabelSet, Legend, LegendItem, Span, TapTool)
+from bokeh.models import ColumnDataSource, HoverTool, LabelSet, Legend, LegendItem, Span, TapTool
 from bokeh.plotting import figure
 
 from corrcore_app.compute import SPEED_RANGE_KMH
@@ -190,16 +190,24 @@ class WearPlots:
         self.profile_figure = fig
 
     def clear(self) -> None:
-        for src in (self.forces, self.rigid):
-            src.data = dict(x=[], longitudinal=[], lateral=[], vertical=[])
-        self.passage.data = dict(x=[], wear=[], roughness=[])
-        self.profiles.data = dict(xs=[], ys=[], label=[], color=[])
+        self.set_forces(None)
+        self.set_forces(None, rigid=True)
+        self.set_passage(None)
+        self.set_profiles([])
 
-    def set_forces(self, data: dict, rigid: bool = False) -> None:
+    def set_forces(self, data: dict | None, rigid: bool = False) -> None:
+        """Forces (N) of a run, shown in kN; None clears them."""
         src = self.rigid if rigid else self.forces
+        if data is None:
+            src.data = dict(x=[], longitudinal=[], lateral=[], vertical=[])
+            return
         src.data = {"x": data["x"], **{k: np.asarray(data[k]) / 1e3 for k, _ in self.FORCES}}
 
-    def set_passage(self, data: dict) -> None:
+    def set_passage(self, data: dict | None) -> None:
+        """Wear (m) after one passage, shown in nm with the roughness scaled behind; None clears it."""
+        if data is None:
+            self.passage.data = dict(x=[], wear=[], roughness=[])
+            return
         wear = np.asarray(data["wear"]) * 1e9
         rough = np.asarray(data["roughness"])
         scale = (np.max(np.abs(wear)) or 1.0) / (np.max(np.abs(rough)) or 1.0)

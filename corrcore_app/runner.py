@@ -1,12 +1,14 @@
-"""Background runs: a long computation in steps, off the UI thread, with progress, cancel and a cache.
+"""Long runs in steps, off the event loop, with progress, cancel and a cache of finished runs.
 
-A *study* is a generator function ``steps(**params)`` that yields one partial result per step; the
-runner calls ``next()`` in a worker thread (``asyncio.to_thread``), so the session's event loop
-keeps serving slider moves between steps, and hands every partial result to ``on_step`` on the
-loop (safe for Bokeh/Panel updates). Cancel takes effect between steps. Finished runs are cached
-by their parameters in a :class:`RunCache` (shareable between sessions): asking again replays the
-cached steps at once. The app runs the wear simulation (one step per message of its child process)
-and the track what-if study through this machinery.
+A run is a generator (``steps()``, no arguments) that yields one partial result per step. A
+:class:`StudyRunner` calls ``next()`` in a worker thread (``asyncio.to_thread``), so the loop awaiting
+:meth:`StudyRunner.run` keeps serving while a step computes, and hands each partial result to
+``on_step`` on that loop. ``on_step`` must not touch a page itself: the run objects of
+:mod:`corrcore_app.runs` pass their changes through the state's engine. :meth:`StudyRunner.cancel`
+is checked between steps, and a generator may poll :meth:`StudyRunner.cancelled` inside a long step
+(the wear run's generator does, and ends its child process). Finished runs are kept by their inputs in
+a :class:`RunCache` (shareable between sessions): asking again replays a copy at once. The app's track
+what-if study and wear simulation run through this.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import copy
 import sys
 import threading
 from collections import OrderedDict
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -91,7 +93,7 @@ class Cancelled(Exception):
 
 
 class StudyRunner:
-    """Runs one study at a time for one session; thread-safe cancel; results cached by key."""
+    """Runs one run at a time (one per run object of a session); thread-safe cancel; results cached by key."""
 
     def __init__(self, cache: RunCache | None = None):
         """``cache``: share one (e.g. process-wide, so sessions reuse each other's finished runs)."""

@@ -57,6 +57,18 @@ class SceneSpec:
     caption: str
 
 
+@dataclasses.dataclass(frozen=True)
+class SceneMesh:
+    """The solid a scene animates: surface vertices (V, 3) and faces (F, 3), outer radius (m) and the
+    contact point (r, y) (m) of the model of geometry key ``key``."""
+
+    key: str
+    vertices: np.ndarray
+    faces: np.ndarray
+    r_outer: float
+    contact: tuple[float, float]
+
+
 def surface_vertices(model, model_key: str):
     """(vertices (V, 3) float64 on the solid, faces (F, 3)) of the model's surface.
 
@@ -172,7 +184,7 @@ class WheelsetScene:
             if n != len(self._handles):
                 self._rebuild(n)
             self._spec = spec
-            for (mesh, cloud, label), view in zip(self._handles, () if spec is None else spec.views):
+            for (_, _, label), view in zip(self._handles, () if spec is None else spec.views):
                 short = view.label.rsplit("(", 1)[-1].rstrip(")") if len(spec.views) > 1 else ""
                 label.text = f"{short} {abs(view.omega) / (2 * np.pi):.0f} Hz".strip()
         return True

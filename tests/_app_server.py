@@ -46,7 +46,8 @@ class AppServer:
         self.started = time.perf_counter()
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "panel", "serve", "app", "--port", str(self.port), "--address", "127.0.0.1",
-             "--allow-websocket-origin", f"127.0.0.1:{self.port}", "--allow-websocket-origin", f"localhost:{self.port}"],
+             "--allow-websocket-origin", f"127.0.0.1:{self.port}",
+             "--allow-websocket-origin", f"localhost:{self.port}"],
             cwd=ROOT, env=environment, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
             start_new_session=True)
         self.output: list[str] = []
@@ -149,3 +150,21 @@ JS_SET_AND_TIME = """async ([title, value]) => {
   }
   return [tSpan, null];
 }"""
+
+
+@contextlib.contextmanager
+def served_in_process(page, session_lifetime_ms: int | None = None):
+    """Serve ``page()`` (a function building one session's page) with ``pn.serve`` in a thread of this
+    process, on free ports; yields the page's URL. The tests then see the server's objects (the
+    sessions' viser servers, the wear processes) and can patch its computations."""
+    import panel as pn
+    os.environ["CORRCORE_VISER_PORT"] = str(free_port())
+    port = free_port()
+    lifetime = {} if session_lifetime_ms is None else {"check_unused_sessions_milliseconds": 500,
+                                                       "unused_session_lifetime_milliseconds": session_lifetime_ms}
+    server = pn.serve({"app": page}, port=port, address="127.0.0.1", show=False, threaded=True,
+                      websocket_origin=[f"127.0.0.1:{port}"], **lifetime)
+    try:
+        yield f"http://127.0.0.1:{port}/app"
+    finally:
+        server.stop()

@@ -126,7 +126,8 @@ def test_background_run_shows_progress_and_a_result(browser_page):
 
 def test_short_wear_run_shows_progress_and_a_result(browser_page):
     page, log, server = browser_page
-    js(page, """() => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === 'Wear: number of simulations');
+    js(page, """() => { const s = [...Bokeh.documents[0].all_models]
+                                  .find(m => m.title === 'Wear: number of simulations');
                         s.value = 2; s.value_throttled = 2; }""")
     time.sleep(0.5)
     page.locator(".corrcore-wear-run button").click()

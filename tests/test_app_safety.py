@@ -1,8 +1,8 @@
 """The app survives its users (issue 9, items 2, 3 and 7), in Python without a browser.
 
 New wheelset models are built in a child process under memory and time limits and reach the app
-through the model cache; a refused or failed build shows the alert, keeps the last good model and
-puts the geometry selector back on the geometry shown. Only InputError reads as the user's
+through the model cache; a refused or failed build sets the state's error (the page's alert), keeps
+the last good model and puts the geometry input back on the geometry shown. Only InputError reads as the user's
 mistake. The process-wide run cache is bounded in bytes, least recently used first out, and hands
 out copies. Ending a session ends its wear run at once. tests/test_app_browser.py drives the same
 through the served page.
@@ -32,23 +32,19 @@ def shaft(radius: float, length: float = 0.8) -> bytes:
         {"y_min": -length / 2, "y_max": length / 2, "r_min": 0.0, "r_max": radius}]}).encode()
 
 
-def upload(app, data: bytes) -> None:
-    app._on_upload(type("Event", (), {"new": data})())
-
-
 @pytest.fixture()
-def app(paper_model):
-    from corrcore_app import create_app
-    return create_app(viewer3d=False).initialise()
+def state(paper_model):
+    from corrcore_app.state import ExplorerState
+    return ExplorerState().initialise()
 
 
-def _shown(app):
-    return app.campbell_result, app.campbell.lines.data, app._model_key
+def _shown(state):
+    return state.campbell, state.receptance_now, state.model_key
 
 
 # -- builds outside the server process -----------------------------------------------------------
 
-def test_a_new_model_is_built_in_a_child_process_and_read_from_the_cache(app, monkeypatch):
+def test_a_new_model_is_built_in_a_child_process_and_read_from_the_cache(state, monkeypatch):
     """The server process never builds: with build_model broken here, an upload still gets its model
     (built by the child into the model cache, then read from the .npz)."""
     import corrcore.wheelset.build as build
@@ -58,78 +54,53 @@ def test_a_new_model_is_built_in_a_child_process_and_read_from_the_cache(app, mo
         raise AssertionError("the server process built a model")
     monkeypatch.setattr(build, "build_model", no_build_here)
     monkeypatch.setattr(cache, "build_model", no_build_here)
-    upload(app, shaft(0.061))
-    assert app.error == "" and app.geometry == "uploaded"
-    assert app._model_key == C.geometry_key("uploaded", json.loads(shaft(0.061)))
+    state.upload(shaft(0.061))
+    assert state.error == "" and state.geometry == "uploaded"
+    assert state.model_key == C.geometry_key("uploaded", json.loads(shaft(0.061)))
     assert list(cache.cache_dir().glob("wheelset-*.npz"))
 
 
-def test_an_upload_over_the_element_limit_is_refused_and_the_shown_geometry_stays(app):
-    """Refused before any process starts; the alert names the limit, the selector reads the
-    geometry the plots show and the plots are unchanged."""
-    app.geometry = "ring"
-    before = _shown(app)
+def test_an_upload_over_the_element_limit_is_refused_and_the_shown_geometry_stays(state):
+    """Refused before any process starts; the error names the limit, the geometry input reads the
+    geometry the results show and the results are unchanged."""
+    state.geometry = "ring"
+    before = _shown(state)
     t0 = time.perf_counter()
-    upload(app, json.dumps({"material": STEEL, "rectangles": [
+    state.upload(json.dumps({"material": STEEL, "rectangles": [
         {"y_min": -100, "y_max": 100, "r_min": 0, "r_max": 100}]}).encode())
     assert time.perf_counter() - t0 < 3.0
-    assert "exceeds the limit" in app.error and app._alert.visible
-    assert app.geometry == "ring" and "uploaded" not in app.param.geometry.objects
-    assert _shown(app) == before
+    assert "exceeds the limit" in state.error
+    assert state.geometry == "ring" and "uploaded" not in state.param.geometry.objects
+    assert _shown(state) == before
 
 
-def test_a_build_over_the_time_limit_is_stopped(app, monkeypatch):
+def test_a_build_over_the_time_limit_is_stopped(state, monkeypatch):
     monkeypatch.setenv("CORRCORE_APP_BUILD_SECONDS", "1")
-    before = _shown(app)
+    before = _shown(state)
     t0 = time.perf_counter()
-    upload(app, shaft(0.5, 0.85))        # about 1000 elements: 10 s
+    state.upload(shaft(0.5, 0.85))        # about 1000 elements: 10 s
     assert time.perf_counter() - t0 < 4.0
-    assert "time limit (CORRCORE_APP_BUILD_SECONDS) of 1 s" in app.error
-    assert app.geometry == "paper" and _shown(app) == before
+    assert "time limit (CORRCORE_APP_BUILD_SECONDS) of 1 s" in state.error
+    assert state.geometry == "paper" and _shown(state) == before
 
 
-def test_a_build_over_the_memory_limit_is_stopped(app, monkeypatch):
+def test_a_build_over_the_memory_limit_is_stopped(state, monkeypatch):
     """RLIMIT_AS in the child: the allocation fails there (MemoryError), the server is untouched."""
     monkeypatch.setenv("CORRCORE_APP_BUILD_MEMORY_MB", "500")
-    before = _shown(app)
-    upload(app, shaft(0.5, 0.81))        # about 1000 elements: like the paper wheelset, 0.8 GB
-    assert "memory limit (CORRCORE_APP_BUILD_MEMORY_MB) of 0.488 GiB" in app.error
-    assert app.geometry == "paper" and _shown(app) == before
+    before = _shown(state)
+    state.upload(shaft(0.5, 0.81))        # about 1000 elements: like the paper wheelset, 0.8 GB
+    assert "memory limit (CORRCORE_APP_BUILD_MEMORY_MB) of 0.488 GiB" in state.error
+    assert state.geometry == "paper" and _shown(state) == before
 
 
-def test_after_a_failed_upload_a_good_one_still_shows(app, monkeypatch):
-    upload(app, shaft(0.067))
-    good = app._model_key
+def test_after_a_failed_upload_a_good_one_still_shows(state, monkeypatch):
+    state.upload(shaft(0.067))
+    good = state.model_key
     monkeypatch.setenv("CORRCORE_APP_BUILD_SECONDS", "1")
-    upload(app, shaft(0.5, 0.87))
-    assert "time limit" in app.error
-    assert app.geometry == "uploaded" and app._model_key == good          # the good upload, still shown
-    assert app.uploaded == json.loads(shaft(0.067))
-
-
-def test_a_geometry_switch_while_another_is_pending_is_not_overwritten(app):
-    """Served: ring asked for (its result pending in the worker), then the shown paper again; the
-    ring result arriving afterwards must not replace the paper on screen."""
-    class Doc:
-        callbacks: list = []
-
-        def add_next_tick_callback(self, callback):
-            self.callbacks.append(callback)
-
-    class Pool:
-        jobs: list = []
-
-        def submit(self, job):
-            self.jobs.append(job)
-    app._doc, app._pool = Doc(), Pool()
-    app.geometry = "ring"
-    app.geometry = "paper"
-    for job in app._pool.jobs:
-        job()
-    for callback in app._doc.callbacks:
-        callback()
-    assert len(app._pool.jobs) == 1 and app._model_key == "paper" and app.geometry == "paper"
-    assert app.error == ""
+    state.upload(shaft(0.5, 0.87))
+    assert "time limit" in state.error
+    assert state.geometry == "uploaded" and state.model_key == good          # the good upload, still shown
+    assert state.uploaded == json.loads(shaft(0.067))
 
 
 # -- only InputError is the user's mistake ---------------------------------------------------------
@@ -146,21 +117,21 @@ def test_wheelset_model_lets_bugs_through(monkeypatch):
             {"y_min": -0.1, "y_max": 0.1, "r_min": 0.0, "r_max": 0.071}]}, sort_keys=True))
 
 
-def test_a_bug_is_shown_as_an_internal_error_and_logged(app, monkeypatch, caplog):
+def test_a_bug_is_shown_as_an_internal_error_and_logged(state, monkeypatch, caplog):
     def bug(*args, **kwargs):
         raise KeyError("harmonic 3")
     monkeypatch.setattr(C, "campbell_diagram", bug)
-    with caplog.at_level(logging.ERROR, logger="corrcore_app.explorer"):
-        app.geometry = "thin-disc"
-    assert app.error.startswith("Internal error: KeyError: 'harmonic 3' (logged)")
-    assert app.geometry == "paper"
-    record = next(r for r in caplog.records if r.name == "corrcore_app.explorer")
+    with caplog.at_level(logging.ERROR, logger="corrcore_app.state"):
+        state.geometry = "thin-disc"
+    assert state.error.startswith("Internal error: KeyError: 'harmonic 3' (logged)")
+    assert state.geometry == "paper"
+    record = next(r for r in caplog.records if r.name == "corrcore_app.state")
     assert record.exc_info is not None and "Traceback" in caplog.text
 
 
-def test_a_user_error_is_shown_as_it_is(app):
-    upload(app, json.dumps({"rectangles": []}).encode())
-    assert "rectangles" in app.error and not app.error.startswith("Internal error")
+def test_a_user_error_is_shown_as_it_is(state):
+    state.upload(json.dumps({"rectangles": []}).encode())
+    assert "rectangles" in state.error and not state.error.startswith("Internal error")
 
 
 def test_a_child_failure_names_the_job_and_keeps_the_traceback():
@@ -223,18 +194,21 @@ def test_a_replayed_run_is_a_copy_per_session():
 
 # -- a session's end ends its runs ---------------------------------------------------------------
 
-def test_ending_the_session_ends_its_wear_run_at_once(app):
-    """What a closed tab does (the websocket's ConnectionLost): the wear process ends within a poll."""
-    app.param.update(wavelength_cm=11.0, speed_kmh=142.0, n_simulations=50, wear_factor=1000.0)
+def test_ending_the_session_ends_its_wear_run_at_once(state):
+    """What a closed tab does (the websocket's ConnectionLost calls the view's end_session): the wear
+    process ends within a poll, and the state computes nothing more."""
+    from corrcore_app.explorer import CorrugationExplorer
+    view = CorrugationExplorer(state=state, viewer3d=False)
+    state.param.update(wavelength_cm=11.0, speed_kmh=142.0, n_simulations=50, wear_factor=1000.0)
     timing = {}
 
     async def scenario():
-        run = asyncio.ensure_future(app.run_wear())
+        run = asyncio.ensure_future(state.run_wear())
         while not child_processes():                      # the wear process is up and working
             await asyncio.sleep(0.05)
         await asyncio.sleep(1.0)
         timing["t0"] = time.perf_counter()
-        app.end_session()
+        view.end_session()
         results = await run
         timing["dt"] = time.perf_counter() - timing["t0"]
         return results
@@ -242,6 +216,8 @@ def test_ending_the_session_ends_its_wear_run_at_once(app):
     print(f"wear run ended {timing['dt']:.2f} s after the session ended")
     assert timing["dt"] < 2.0, f"the wear run took {timing['dt']:.1f} s to end"
     assert child_processes() == []
-    assert "Cancelled after 0 of 50" in app._wear_status.object
-    with pytest.raises(Exception):
-        asyncio.run(app.wear_runner.run("other", lambda: iter([1]), 1, lambda *a: None))
+    assert "Cancelled after 0 of 50" in state.wear.status and not state.wear.running
+    assert asyncio.run(state.run_wear()) == [] and "Cancelled" in state.wear.status   # refused: ended
+    receptance = state.receptance_now
+    state.speed_kmh = 120.0
+    assert state.receptance_now is receptance                # no computation after the end

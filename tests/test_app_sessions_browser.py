@@ -1,8 +1,8 @@
 """Browser sessions are separate and end cleanly (issue 9, items 2 and 3), driven in headless Chromium.
 
-The app is served in this process (``pn.serve``, threaded) so the tests can look at the server's
-objects: each session's own viser server and the clients connected to it, and the wear processes
-(children of this process). Sessions are discarded 3 s after their tab closes (Bokeh's default is
+The app is served in this process (``pn.serve``, threaded; _app_server.served_in_process) so the tests
+can look at the server's objects: each session's own viser server and the clients connected to it, and
+the wear processes (children of this process). Sessions are discarded 3 s after their tab closes (Bokeh's default is
 15 - 32 s), so the tests also see what happens when the session is destroyed; the 2 s bound on
 ending a wear run is met before that, on the websocket's ConnectionLost.
 """
@@ -14,7 +14,14 @@ import os
 import time
 
 import pytest
-from _app_server import ARTIFACTS, browser_missing_reason, child_processes, free_port, launch_browser, viser_port_of
+from _app_server import (
+    ARTIFACTS,
+    browser_missing_reason,
+    child_processes,
+    launch_browser,
+    served_in_process,
+    viser_port_of,
+)
 
 pytestmark = pytest.mark.browser
 
@@ -55,25 +62,19 @@ def served(paper_model):
     from playwright.sync_api import sync_playwright
 
     from corrcore_app import create_app
-    os.environ["CORRCORE_VISER_PORT"] = str(free_port())
     ARTIFACTS.mkdir(exist_ok=True)
     errors = _Errors()
     logging.getLogger().addHandler(errors)
-    port = free_port()
 
     def page():
         pn.extension(notifications=True)
         return create_app().page()
-    server = pn.serve({"app": page}, port=port, address="127.0.0.1", show=False, threaded=True,
-                      websocket_origin=[f"127.0.0.1:{port}"], check_unused_sessions_milliseconds=500,
-                      unused_session_lifetime_milliseconds=SESSION_LIFETIME_MS)
     try:
-        with sync_playwright() as pw:
+        with served_in_process(page, SESSION_LIFETIME_MS) as url, sync_playwright() as pw:
             browser = launch_browser(pw)
-            yield browser, f"http://127.0.0.1:{port}/app", errors
+            yield browser, url, errors
             browser.close()
     finally:
-        server.stop()
         logging.getLogger().removeHandler(errors)
 
 
@@ -109,9 +110,9 @@ def test_each_session_has_its_own_scene(served):
         _wait(lambda: hub_b.geometry_key == "thin-disc", 120, "the thin disc in tab B's scene")
         _wait(lambda: len(hub_a.server.get_clients()) == 1 and len(hub_b.server.get_clients()) == 1, 30,
               "one 3D client per session")
-        _wait(lambda: hub_b.scene.n_vertices > 0 and hub_a.scene.n_vertices > 0, 10, "both solids drawn")
+        # the scene's animation thread takes the new solid up within a frame or two
+        _wait(lambda: 0 < hub_a.scene.n_vertices != hub_b.scene.n_vertices > 0, 10, "both solids drawn")
         assert hub_a.geometry_key == "paper"
-        assert hub_a.scene.n_vertices != hub_b.scene.n_vertices
         time.sleep(1.0)
         a.screenshot(path=str(ARTIFACTS / "sessions-a-paper.png"))
         b.screenshot(path=str(ARTIFACTS / "sessions-b-thin-disc.png"))

@@ -1,0 +1,409 @@
+"""The Corrugation Explorer's state: inputs and results as ``param`` parameters, no Panel or Bokeh.
+
+Set an input and the results follow: ``state.speed_kmh = 142`` moves :attr:`~ExplorerState.excitation_hz`
+at once and recomputes :attr:`~ExplorerState.receptance_now` (only). Every computation goes to the
+injected engine (:mod:`corrcore_app.engine`) under a kind ("wheelset": model, Campbell diagram and
+receptances; "receptance"; "track"; "scene": the 3D view), newest request of a kind wins. The default
+engine computes at once on the caller's thread (tests, notebooks); the served page injects a thread
+engine, so a parameter change only schedules work and the server's event loop never computes.
+Cheap derived values (the excitation line and frequency, the cyclic track's bays) are set at once.
+
+Errors: an input the solver rejects (:class:`corrcore.errors.InputError`, the user's mistake) sets
+:attr:`~ExplorerState.error` to its message; anything else is logged with its traceback and reads
+"Internal error: ... (logged)". The last good results stay, and after a failed wheelset the wheelset
+inputs return to what the results show. A later request that succeeds clears the error.
+
+Runs: :attr:`~ExplorerState.study` (:class:`corrcore_app.runs.TrackStudy`) and
+:attr:`~ExplorerState.wear` (:class:`corrcore_app.runs.WearRun`), started by :meth:`run_study` and
+:meth:`run_wear` from the current inputs.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+
+import param
+
+from corrcore.errors import InputError
+from corrcore.wheelset.campbell import CampbellResult
+from corrcore_app import compute as C
+from corrcore_app.engine import Engine
+from corrcore_app.inputs import STUDY_FACTORS, TRACK_INPUTS, ExplorerInputs
+from corrcore_app.runner import RunCache
+from corrcore_app.runs import TrackStudy, WearRun
+from corrcore_app.viewer3d import SceneMesh, SceneSpec
+
+log = logging.getLogger(__name__)
+
+# finished runs, shared by every session of the process (keys hold every parameter of a run);
+# a track study is about 7 x 10 kB, a 100-simulation wear run about 10 MB
+SHARED_STUDIES = RunCache(max_entries=32, max_bytes=32 * 2**20)
+SHARED_WEAR = RunCache(max_entries=16, max_bytes=256 * 2**20)
+
+COMPUTING = {"wheelset": "wheelset model and Campbell diagram", "receptance": "wheelset receptance",
+             "track": "track receptance", "scene": "3D scene"}
+"""What each kind of background computation computes, in the user's words."""
+
+
+@functools.lru_cache(maxsize=4)
+def scene_model(key: str):
+    """(ModeAnimator, SceneMesh) of the model of geometry ``key`` (a second or so when new)."""
+    from corrcore.wheelset.shapes3d import ModeAnimator
+    from corrcore_app.viewer3d import surface_vertices
+    model = C.wheelset_model(key)
+    vertices, faces = surface_vertices(model, key)
+    contact = max(model.geometry.contact_points(), key=lambda p: p[1])
+    mesh = SceneMesh(key, vertices, faces, float(model.geometry.r_outer), (float(contact[0]), float(contact[1])))
+    return ModeAnimator(model, vertices), mesh
+
+
+LANES = {"wheelset": "wheelset", "track": "track"}
+"""Lanes of a ThreadEngine (corrcore_app.engine): the wheelset (seconds to minutes when a model is built)
+and the track (0.1 - 2 s) each have a thread; the quick kinds (receptance, scene) share one, in order."""
+SLOW = ("wheelset",)
+"""Kinds that take seconds (a new model may be built): the status line names them while they run. The
+others take tens of milliseconds; a view shows them by its busy indicator, not by rewriting the status
+line at every slider step (which would re-lay out the page in the browser each time)."""
+
+
+def slow_computing(computing: list) -> bool:
+    """True while a slow kind (SLOW) computes."""
+    return any(k in SLOW for k in computing)
+
+
+def status_markdown(status: str, computing: list) -> str:
+    """The status line: what is being computed while a slow kind runs (or before the first results),
+    else the description of what is shown."""
+    if computing and (not status or slow_computing(computing)):
+        return "Computing: " + ", ".join(COMPUTING.get(k, k) for k in computing) + " ..."
+    return status
+
+
+class ExplorerState(ExplorerInputs):
+    """Inputs (:class:`~corrcore_app.inputs.ExplorerInputs`) and everything shown, as parameters."""
+
+    model_key = param.String(None, allow_None=True, doc="geometry key of the model the results show")
+    wheelset_shown = param.Tuple(None, length=4, allow_None=True, precedence=-1,
+                                 doc="(geometry, uploaded, model_kind, stress_stiffening) of the results")
+    campbell = param.ClassSelector(class_=CampbellResult, default=None, doc="Campbell diagram of the model")
+    branch_labels = param.List([], doc="a unique label per Campbell branch (mode choices: the flexible ones)")
+    receptance_now = param.Dict(None, doc="|Hzz|, |Hxz| (m/N) at the contact at the current speed: f, zz, xz")
+    receptance_rest = param.Dict(None, doc="the same at rest (speed 0)")
+    receptance_inputs = param.Dict(None, doc="what the receptances are of: model_key, model_kind, "
+                                             "stress_stiffening, damping_percent, speed_kmh")
+    track_curves = param.Dict(None, doc="railhead receptance (m/N) of the infinite track: f, midspan, sleeper")
+    track_shown = param.ClassSelector(class_=C.TrackInputs, default=None, doc="the track inputs of track_curves")
+    excitation = param.Dict(None, doc="the line f = V / wavelength over the speed range: x (km/h), y (Hz)")
+    excitation_hz = param.Number(None, allow_None=True, doc="f = V / wavelength at the current speed (Hz)")
+    show_3d = param.Boolean(False, precedence=-1, doc="compute the 3D scene (a view with a 3D panel sets it)")
+    scene = param.ClassSelector(class_=SceneSpec, default=None, doc="the selected mode's waves at the speed")
+    scene_mesh = param.ClassSelector(class_=SceneMesh, default=None, doc="the solid the scene animates")
+    status = param.String("", doc="what the plots show (Markdown)")
+    error = param.String("", doc="the last error ('' when the last inputs were good)")
+    computing = param.List([], doc="kinds of background computation under way (keys of COMPUTING)")
+    busy = param.Boolean(False, doc="a background computation is under way")
+    study = param.ClassSelector(class_=TrackStudy, constant=True, precedence=-1, doc="the track what-if study")
+    wear = param.ClassSelector(class_=WearRun, constant=True, precedence=-1, doc="the wear simulation")
+
+    def __init__(self, engine: Engine | None = None, study_cache: RunCache | None = None,
+                 wear_cache: RunCache | None = None, **params):
+        """``engine``: where computations run (default: at once, here); caches of finished runs
+        (default: shared by the process)."""
+        self.engine = engine or Engine()
+        self._started = False
+        self._errors = 0                          # number of errors reported so far
+        super().__init__(**params)
+        with param.edit_constant(self):
+            self.study = TrackStudy(self.engine, SHARED_STUDIES if study_cache is None else study_cache,
+                                    report=self.report)
+            self.wear = WearRun(self.engine, SHARED_WEAR if wear_cache is None else wear_cache, report=self.report)
+
+    def initialise(self) -> ExplorerState:
+        """Start: compute every result once (in the background with a thread engine); idempotent."""
+        if not self._started:
+            self._started = True
+            self._wavelength_changed()
+            self._request_wheelset()
+        return self
+
+    def close(self) -> None:
+        """End the runs and every later computation (the session has ended)."""
+        self.study.close()
+        self.wear.close()
+        self.engine.close()
+
+    # -- errors and background work -------------------------------------------------------------
+    def report(self, exc: BaseException) -> None:
+        """Show an error: an InputError's message is the user's; anything else is a bug, logged with its
+        traceback (and the child process's) and shown as an internal error."""
+        if isinstance(exc, InputError):
+            msg = str(exc)
+        else:
+            child = getattr(exc, "child_traceback", "")
+            log.error("internal error in the Corrugation Explorer%s",
+                      f"; in the child process:\n{child}" if child else "", exc_info=exc)
+            what = str(exc) if hasattr(exc, "child_traceback") else f"{type(exc).__name__}: {exc}"
+            msg = f"Internal error: {what} (logged); the last good result is kept."
+        self._errors += 1
+        if self.error == msg:
+            self.param.trigger("error")           # the same message again: show it again
+        else:
+            self.error = msg
+
+    def clear_error(self) -> None:
+        if self.error:
+            self.error = ""
+
+    def _submit(self, kind: str, compute, apply, on_error=None) -> None:
+        """compute() by the engine, then apply(result) here; a failure is reported (and on_error() called).
+        Success clears the error unless another error came after this request. Nothing once closed."""
+        if self.engine.closed:
+            return
+        errors_before = self._errors
+        self._mark(kind, True)
+
+        def finish(value, error):
+            self._mark(kind, False)
+            if error is None:
+                try:
+                    apply(value)
+                except Exception as exc:
+                    error = exc
+                else:
+                    if self._errors == errors_before:
+                        self.clear_error()
+                    return
+            self.report(error)
+            if on_error is not None:
+                on_error()
+        self.engine.submit(kind, compute, finish)
+
+    def _cancel(self, kind: str) -> None:
+        self.engine.cancel(kind)
+        self._mark(kind, False)
+
+    def _mark(self, kind: str, on: bool) -> None:
+        kinds = set(self.computing) | {kind} if on else set(self.computing) - {kind}
+        if kinds != set(self.computing):
+            self.param.update(computing=sorted(kinds), busy=bool(kinds))
+
+    # -- wheelset -----------------------------------------------------------------------------------
+    @param.depends("geometry", "uploaded", "model_kind", "stress_stiffening", watch=True)
+    def _wheelset_changed(self) -> None:
+        if self._started:
+            self._request_wheelset()
+
+    def _request_wheelset(self) -> None:
+        try:
+            key = self.geometry_key()
+        except InputError as exc:
+            self.report(exc)
+            self._revert_wheelset()
+            return
+        selection = (self.geometry, self.uploaded, self.model_kind, self.stress_stiffening)
+        kind, stress = selection[2:]
+        if self.wheelset_shown is not None and (key, kind, stress) == (self.model_key, *self.wheelset_shown[2:]):
+            self._cancel("wheelset")                # already on show (e.g. the inputs were reverted)
+            return
+        speed, damping = self.speed_kmh, self.damping_percent
+
+        def compute():
+            result = C.campbell_diagram(key, kind, stress)
+            now = C.wheel_receptance(key, speed, kind, stress, damping)
+            rest = C.wheel_receptance(key, 0.0, kind, stress, damping)
+            return result, now, rest
+
+        def apply(out):
+            result, now, rest = out
+            labels = C.branch_labels(result)
+            choices = [lb for lb, b in zip(labels, result.branches) if not b.rigid] or labels
+            keep = self.mode if self.mode in choices else choices[min(len(choices) - 1, 10)]
+            # a widget of `mode` may pick its first new choice when the choices change: the update below
+            # (with events, so every view follows) sets the mode meant
+            self.param.mode.objects = choices
+            self.param.update(model_key=key, wheelset_shown=selection, campbell=result, branch_labels=labels,
+                              receptance_now=now, receptance_rest=rest, mode=keep,
+                              receptance_inputs=dict(model_key=key, model_kind=kind, stress_stiffening=stress,
+                                                     damping_percent=damping, speed_kmh=speed),
+                              status=self._describe(result, selection))
+            if (self.speed_kmh, self.damping_percent) != (speed, damping):
+                self._request_receptance()           # the speed or damping moved while this computed
+        self._submit("wheelset", compute, apply, on_error=self._revert_wheelset)
+
+    @staticmethod
+    def _describe(result, selection) -> str:
+        geometry, _, kind, stress = selection
+        cross = C.crossing_points(result)
+        marks = "; ".join(f"{n} at {v:.0f} km/h, {f:.1f} Hz" for n, v, f in
+                          zip(cross["name"], cross["speed_kmh"], cross["frequency_hz"]))
+        return (f"**{geometry}** wheelset, {kind}, {'stress-stiffened' if stress else 'paper eq. 39'}: "
+                f"{len(result.branches)} branches; crossings: {marks or 'none'}")
+
+    def _revert_wheelset(self) -> None:
+        """After a failed wheelset: the inputs show again what the results show (the geometry choice
+        offers "uploaded" only while a good upload is on hand)."""
+        if self.wheelset_shown is None:
+            return
+        geometry, uploaded, kind, stress = self.wheelset_shown
+        self.param.update(geometry=geometry, uploaded=uploaded, model_kind=kind, stress_stiffening=stress)
+        self.param.geometry.objects = list(C.PRESETS) + (["uploaded"] if uploaded is not None else [])
+
+    def upload(self, data: bytes | str | None) -> None:
+        """An uploaded geometry file (JSON, format of corrcore/wheelset/geometry.py): parsed, then shown;
+        a bad file is reported and changes nothing. ``None`` (a cleared upload) is ignored."""
+        if data is None:
+            return
+        try:
+            geometry = C.parse_geometry(data)
+        except InputError as exc:
+            self.report(exc)
+            return
+        if "uploaded" not in self.param.geometry.objects:
+            self.param.geometry.objects = list(C.PRESETS) + ["uploaded"]
+        self.param.update(uploaded=geometry, geometry="uploaded")
+
+    # -- receptance -------------------------------------------------------------------------------
+    @param.depends("speed_kmh", watch=True)
+    def _speed_changed(self) -> None:
+        if self._started:
+            self._set_excitation(line=False)
+            self._request_receptance()
+            self._request_scene()
+
+    @param.depends("damping_percent", watch=True)
+    def _damping_changed(self) -> None:
+        if self._started:
+            self._request_receptance()
+
+    def _request_receptance(self) -> None:
+        """The receptance at the current speed (and at rest when the damping or the model changed)."""
+        if self.wheelset_shown is None:
+            return
+        key, (_, _, kind, stress) = self.model_key, self.wheelset_shown
+        speed, damping = self.speed_kmh, self.damping_percent
+        inputs = dict(model_key=key, model_kind=kind, stress_stiffening=stress, damping_percent=damping)
+        shown = self.receptance_inputs or {}
+        with_rest = any(shown.get(k) != v for k, v in inputs.items())
+
+        def compute():
+            now = C.wheel_receptance(key, speed, kind, stress, damping)
+            return now, C.wheel_receptance(key, 0.0, kind, stress, damping) if with_rest else None
+
+        def apply(out):
+            if key != self.model_key:
+                return                               # of a model no longer on show
+            now, rest = out
+            values = dict(receptance_now=now, receptance_inputs={**inputs, "speed_kmh": speed})
+            if rest is not None:
+                values["receptance_rest"] = rest
+            self.param.update(**values)
+        self._submit("receptance", compute, apply)
+
+    # -- roughness and track ------------------------------------------------------------------------
+    def _set_excitation(self, line: bool = True) -> bool:
+        """excitation_hz, and with ``line`` the excitation line (it depends on the wavelength only)."""
+        try:
+            values = {"excitation_hz": C.excitation_hz(self.speed_kmh, self.wavelength_cm)}
+            if line:
+                values["excitation"] = C.excitation_line(self.wavelength_cm)
+        except InputError as exc:
+            self.report(exc)
+            return False
+        self.param.update(**values)
+        return True
+
+    def _sync_bays(self) -> bool:
+        """n_bays: the roughness periodic on the cyclic track; False (reported) if impossible."""
+        try:
+            n_bays, _ = C.periodic_bays(self.wavelength_cm, self.sleeper_spacing_m)
+        except InputError as exc:
+            self.report(exc)
+            return False
+        with param.edit_constant(self):
+            self.n_bays = n_bays
+        return True
+
+    @param.depends("wavelength_cm", watch=True)
+    def _wavelength_changed(self) -> None:
+        if self._started and self._set_excitation() and self._sync_bays():
+            self.clear_error()
+            self._request_track()
+
+    @param.depends("sleeper_spacing_m", watch=True)
+    def _spacing_changed(self) -> None:
+        if self._started and self._sync_bays():
+            self._request_track()
+
+    @param.depends(*(name for name in TRACK_INPUTS if name != "sleeper_spacing_m"), watch=True)
+    def _track_changed(self) -> None:
+        if self._started:
+            self._request_track()
+
+    def _request_track(self) -> None:
+        inputs = self.track_inputs()
+        if inputs == self.track_shown:
+            self._cancel("track")
+            return
+
+        def apply(curves):
+            self.param.update(track_curves=curves, track_shown=inputs)
+        self._submit("track", lambda: C.track_receptance_curves(inputs), apply)
+
+    # -- 3D view ----------------------------------------------------------------------------------
+    def select_branch(self, index: int) -> None:
+        """Show the mode of Campbell branch ``index`` (what a click on the diagram does)."""
+        if 0 <= index < len(self.branch_labels) and self.branch_labels[index] in self.param.mode.objects:
+            self.mode = self.branch_labels[index]
+
+    def _branch(self):
+        if self.campbell is None or self.mode not in self.branch_labels:
+            return None
+        return self.campbell.branches[self.branch_labels.index(self.mode)]
+
+    def _scene_job(self):
+        """A function computing (SceneMesh, SceneSpec) of the selected mode now, or None."""
+        from corrcore_app.viewer3d import wave_views
+        branch = self._branch()
+        if branch is None:
+            return None
+        key, speeds, stress, both = self.model_key, self.campbell.speed_rad_s, self.wheelset_shown[3], self.both_waves
+        speed = self.speed_kmh
+
+        def compute():
+            animator, mesh = scene_model(key)
+            return mesh, wave_views(animator, branch, speeds, C.spin_rad_s(animator.model, speed), stress, both)
+        return compute
+
+    def scene_spec(self) -> SceneSpec | None:
+        """The SceneSpec of the selected mode at the current speed, computed now (None without a mode)."""
+        job = self._scene_job()
+        return None if job is None else job()[1]
+
+    @param.depends("campbell", "mode", "both_waves", "show_3d", watch=True)
+    def _request_scene(self) -> None:
+        job = self._scene_job() if self._started and self.show_3d else None
+        if job is None:
+            return
+        key = self.model_key
+
+        def apply(out):
+            if key != self.model_key:
+                return
+            mesh, spec = out
+            self.param.update(scene=spec, **({} if self.scene_mesh is mesh else {"scene_mesh": mesh}))
+        self._submit("scene", job, apply)
+
+    # -- runs ------------------------------------------------------------------------------------
+    async def run_study(self, *events) -> list:
+        """The track what-if study of study_parameter around the current track (STUDY_FACTORS)."""
+        return await self.study.run(self.track_inputs(), self.study_parameter, STUDY_FACTORS)
+
+    async def run_wear(self, *events) -> list:
+        """The wear run of the current inputs; a refused input is reported and nothing runs."""
+        try:
+            inputs = self.wear_inputs()
+        except InputError as exc:
+            self.engine.deliver(lambda exc=exc: self.report(exc))
+            return []
+        return await self.wear.run(inputs, self.paper_case())
