@@ -155,15 +155,16 @@ def run():
     yield "per step: rest (contact kinematics, mobility, Newton, state update), by difference", \
         t_pass / n * 1e6 - sum(split.values()), "us"
 
-    k = 3
-    t0 = time.perf_counter()
-    ev = evolve(params, profile, k, 1000, wheelset_model=ws)
-    t_ev = time.perf_counter() - t0
-    yield f"evolution: {k} simulations (build + lead-in + {k} passages)", t_ev, "s"
-    from corrcore.simulation.integrator import lead_in_cycles
-    lead = lead_in_cycles(params, profile, profile.length)
-    per = t_ev / (k + lead)
-    yield "evolution: 100 simulations x 1000, EXTRAPOLATED from the run above", per * (100 + lead), "s"
+    # the evolution: build + lead-in + K simulations; timed at K = 3 and 6, extrapolated linearly
+    times = {}
+    for k in (3, 6):
+        t0 = time.perf_counter()
+        ev = evolve(params, profile, k, 1000, wheelset_model=ws)
+        times[k] = time.perf_counter() - t0
+        yield f"evolution: {k} simulations (build + lead-in + {k} passages)", times[k], "s"
+    per = (times[6] - times[3]) / 3
+    yield "evolution: one simulation of 1000 passages within it", per, "s"
+    yield "evolution: 100 simulations x 1000, EXTRAPOLATED from the runs above", times[3] + 97 * per, "s"
     if os.environ.get("CORRCORE_BENCH_FULL_EVOLUTION") == "1":
         t0 = time.perf_counter()
         evolve(params, profile, 100, 1000, wheelset_model=ws)

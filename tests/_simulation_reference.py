@@ -10,12 +10,14 @@ import numpy as np
 from scipy.optimize import brentq
 
 from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, I_MU
-from corrcore.simulation._creep_kernels import CREEP_TOL, NEWTON_CALLS
+from corrcore.simulation._creep_kernels import CREEP_STEP_TOL, CREEP_TOL, NEWTON_CALLS
 from corrcore.simulation.arrays import (
     MEM_FX,
     MEM_FX_BEFORE,
+    MEM_FX_EARLIER,
     MEM_FY,
     MEM_FY_BEFORE,
+    MEM_FY_EARLIER,
     MEM_J11,
     MEM_J12,
     MEM_J21,
@@ -24,8 +26,10 @@ from corrcore.simulation.arrays import (
     MEM_N,
     MEM_W1,
     MEM_W1_BEFORE,
+    MEM_W1_EARLIER,
     MEM_W2,
     MEM_W2_BEFORE,
+    MEM_W2_EARLIER,
 )
 from corrcore.track.rail import railhead_rows
 
@@ -92,8 +96,9 @@ def reference_steps(stepper, n_steps):
             Fp = prev[c, [MEM_FX, MEM_FY]]
             J = prev[c, JAC].reshape(2, 2)           # dF/dw carried over, Broyden-updated
             # start: f(w) ~ F_e + J (w - w_e) (the last two steps extrapolated) solved with w(F)
-            F_e = 2 * Fp - prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE]]
-            w_e = 2 * prev[c, [MEM_W1, MEM_W2]] - prev[c, [MEM_W1_BEFORE, MEM_W2_BEFORE]]
+            F_e = 3 * (Fp - prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE]]) + prev[c, [MEM_FX_EARLIER, MEM_FY_EARLIER]]
+            w_e = (3 * (prev[c, [MEM_W1, MEM_W2]] - prev[c, [MEM_W1_BEFORE, MEM_W2_BEFORE]])
+                   + prev[c, [MEM_W1_EARLIER, MEM_W2_EARLIER]])
             F = np.linalg.solve(np.eye(2) - h * J @ M2, F_e + J @ (s0 - h * M2 @ Fp - w_e))
             bound = s.consts[I_MU] * s.contact.law.normal_force(delta[c])
             if np.hypot(*F) > bound:
@@ -104,7 +109,8 @@ def reference_steps(stepper, n_steps):
                 res = s.contact.evaluate(delta[c], w[0] / V, w[1] / V, phi, V)
                 f = np.array([res.fx, res.fy])
                 g = F - f
-                if res.normal_force <= 0 or np.abs(g).sum() <= CREEP_TOL * res.normal_force:
+                tol = max(CREEP_TOL * res.normal_force, CREEP_STEP_TOL * np.abs(F - Fp).sum())
+                if res.normal_force <= 0 or np.abs(g).sum() <= tol:
                     break
                 if it > 0:
                     dw = w - w_old
@@ -118,6 +124,8 @@ def reference_steps(stepper, n_steps):
                 w_old, f_old = w, f
                 H = np.eye(2) - h * J @ M2
                 F = F - np.linalg.solve(H, g)
+            prev[c, [MEM_FX_EARLIER, MEM_FY_EARLIER, MEM_W1_EARLIER, MEM_W2_EARLIER]] = \
+                prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE, MEM_W1_BEFORE, MEM_W2_BEFORE]]
             prev[c, [MEM_FX_BEFORE, MEM_FY_BEFORE]] = Fp
             prev[c, [MEM_W1_BEFORE, MEM_W2_BEFORE]] = prev[c, [MEM_W1, MEM_W2]]
             prev[c, [MEM_W1, MEM_W2]] = w

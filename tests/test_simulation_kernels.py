@@ -126,9 +126,9 @@ def test_time_loop_matches_slow_reference(small_stepper_factory, journal_mass):
 def test_creep_solve_converges_at_an_impact():
     """An impact step (1 mm roughness at 40 km/h, dt = 2e-5 s, N = 57 kN): h M times the creep
     stiffness is ~ 20 and g(F) = F - f(w(F)) is step-like, where Newton / Broyden alone cycled between
-    the two saturated sides. The solve returns F = f(w(F)) to CREEP_TOL N (checked at the returned
-    forces' own creep velocity, inside the traction bound), and so does the bracketed solve alone
-    from the edge of the traction bound."""
+    the two saturated sides. The solve returns F = f(w(F)) to its tolerance (checked at the returned
+    forces' own creep velocity, inside the traction bound), and the bracketed solve alone, from the
+    edge of the traction bound, to CREEP_TOL N."""
     from corrcore.contact import WheelRailContact
     from corrcore.simulation import _creep_kernels as CK
     from corrcore.simulation.arrays import (
@@ -156,13 +156,17 @@ def test_creep_solve_converges_at_an_impact():
     n = contact.law.normal_force(delta)
     M = np.array([[mobility[0], mobility[1]], [mobility[1], mobility[2]]])
 
+    def solved(fx, fy, xi, eta):
+        # the creep forces F of the returned creep velocity, from (xi, eta): w = s + h M (F - F_last)
+        return np.asarray(f_last) + np.linalg.solve(h * M, np.array([xi, eta]) * speed - np.array(creep[:2]))
+
     def residual(fx, fy, xi, eta):
-        # the creep velocity of the returned forces, from (xi, eta): w = s + h M (F - F_last) solved for F
-        F = np.asarray(f_last) + np.linalg.solve(h * M, np.array([xi, eta]) * speed - np.array(creep[:2]))
+        F = solved(fx, fy, xi, eta)
         return abs(F[0] - fx) + abs(F[1] - fy)
     a, b, fx, fy, mz, xi, eta, calls = CK.creep_forces(creep, h, mobility, speed, delta, law, memory.copy(),
                                                        tuple(contact.allocate()))
-    assert residual(fx, fy, xi, eta) <= CK.CREEP_TOL * n
+    step = np.abs(solved(fx, fy, xi, eta) - np.asarray(f_last)).sum()
+    assert residual(fx, fy, xi, eta) <= max(CK.CREEP_TOL * n, CK.CREEP_STEP_TOL * step)
     assert np.hypot(fx, fy) <= 0.3 * n * (1 + 1e-9)
     bound = 0.3 * n
     F1, F2, calls, a, b, fx, fy, mz, xi, eta = CK.creep_forces_bracketed(-bound, bound, bound, creep, h, mobility,

@@ -16,19 +16,24 @@ from corrcore.contact._kernels import I_C11, I_C22, I_CFORCE, I_G, I_MU, contact
 from corrcore.simulation.arrays import (
     MEM_FX,
     MEM_FX_BEFORE,
+    MEM_FX_EARLIER,
     MEM_FY,
     MEM_FY_BEFORE,
+    MEM_FY_EARLIER,
     MEM_J11,
     MEM_J12,
     MEM_J21,
     MEM_J22,
     MEM_W1,
     MEM_W1_BEFORE,
+    MEM_W1_EARLIER,
     MEM_W2,
     MEM_W2_BEFORE,
+    MEM_W2_EARLIER,
 )
 
-CREEP_TOL = 1e-4    # |F - f(w(F))|_1 <= CREEP_TOL * N: 10 N at 100 kN (docs/simulation.md)
+CREEP_TOL = 1e-6    # converged: |F - f(w(F))|_1 <= CREEP_TOL * N (0.1 N at 100 kN) ...
+CREEP_STEP_TOL = 1e-2   # ... or <= CREEP_STEP_TOL * |F - F_last|_1, 1 % of the step's force change
 NEWTON_CALLS = 12   # FASTSIM calls of the Newton / Broyden creep solve before the bracketed one
 BRACKET_SWEEPS = 6  # component sweeps of the bracketed creep solve ...
 BRACKET_CALLS = 16  # ... and FASTSIM calls per component and sweep
@@ -61,10 +66,13 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
     half-step velocities, v_{n-1/2} + h a_n (implicit, as Newmark gamma = 1/2 for damping: stable
     for every creep damping up to the leapfrog's own limit; the explicit creep force is unstable,
     its damping G a b C22 / V ~ 2e5 N s/m on the railhead's light torsion modes exceeding 2 / dt).
-    Solved for F = f(w(F)) by Newton with a Broyden-updated Jacobian from the extrapolation of the
-    last two steps (kept inside the traction bound |F| <= mu N); where that has not converged in
-    NEWTON_CALLS (impacts: h M times the creep stiffness ~ 20, a step-like g(F)), by
-    :func:`creep_forces_bracketed`. ``memory`` (N_MEMORY,) is this contact's row of
+    Solved for F = f(w(F)) by Newton with a Broyden-updated Jacobian, started from the Jacobian model
+    of the last three steps (kept inside the traction bound |F| <= mu N), to |F - f(w(F))|_1 <=
+    max(CREEP_TOL N, CREEP_STEP_TOL |F - F_last|_1): relative to the step's force change, because a
+    residual acts as a lag of the creep force (an absolute 1e-4 N let the 200 N lateral force
+    amplitude at 20 km/h grow by 58 %; 0.1 |F - F_last| made it unstable). Where Newton has not
+    converged in NEWTON_CALLS (impacts: h M times the creep stiffness ~ 20, a step-like g(F)), by
+    :func:`creep_forces_bracketed` (to CREEP_TOL N). ``memory`` (N_MEMORY,) is this contact's row of
     RunState.contact_memory (F_before and the Jacobian are updated here); ``fields`` its FASTSIM fields.
     """
     m11, m12, m22 = mobility
@@ -76,12 +84,14 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
     j12 = memory[MEM_J12]
     j21 = memory[MEM_J21]
     j22 = memory[MEM_J22]
-    # start: the last two steps' forces and creep velocities extrapolated, F_e and w_e, and the
-    # model f(w) = F_e + J (w - w_e) solved with w(F): (I - J h M) F = F_e + J (s - h M F_last - w_e)
-    e1 = 2.0 * f1p - memory[MEM_FX_BEFORE]
-    e2 = 2.0 * f2p - memory[MEM_FY_BEFORE]
-    r1 = creep[0] - h * (m11 * f1p + m12 * f2p) - (2.0 * memory[MEM_W1] - memory[MEM_W1_BEFORE])
-    r2 = creep[1] - h * (m12 * f1p + m22 * f2p) - (2.0 * memory[MEM_W2] - memory[MEM_W2_BEFORE])
+    # start: the last three steps' forces and creep velocities extrapolated (quadratic), F_e and w_e,
+    # and the model f(w) = F_e + J (w - w_e) solved with w(F): (I - J h M) F = F_e + J (s - h M F_last - w_e)
+    e1 = 3.0 * (f1p - memory[MEM_FX_BEFORE]) + memory[MEM_FX_EARLIER]
+    e2 = 3.0 * (f2p - memory[MEM_FY_BEFORE]) + memory[MEM_FY_EARLIER]
+    r1 = creep[0] - h * (m11 * f1p + m12 * f2p) - (3.0 * (memory[MEM_W1] - memory[MEM_W1_BEFORE])
+                                                   + memory[MEM_W1_EARLIER])
+    r2 = creep[1] - h * (m12 * f1p + m22 * f2p) - (3.0 * (memory[MEM_W2] - memory[MEM_W2_BEFORE])
+                                                   + memory[MEM_W2_EARLIER])
     b1 = e1 + j11 * r1 + j12 * r2
     b2 = e2 + j21 * r1 + j22 * r2
     h11 = 1.0 - h * (j11 * m11 + j12 * m12)
@@ -121,7 +131,8 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
                                                                 fields)
         g1 = F1 - fx
         g2 = F2 - fy
-        if n_out <= 0.0 or abs(g1) + abs(g2) <= CREEP_TOL * n_out:
+        tol = max(CREEP_TOL * n_out, CREEP_STEP_TOL * (abs(F1 - f1p) + abs(F2 - f2p)))
+        if n_out <= 0.0 or abs(g1) + abs(g2) <= tol:
             converged = True
             break
         if it > 0:      # Broyden update of J from the secant of this step's last two calls
@@ -168,6 +179,10 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
         F1, F2, more, a, b, fx, fy, mz, xi, eta = creep_forces_bracketed(F1, F2, bound, creep, h, mobility, f_last,
                                                                           speed, delta, law, fields)
         calls += more
+    memory[MEM_FX_EARLIER] = memory[MEM_FX_BEFORE]
+    memory[MEM_FY_EARLIER] = memory[MEM_FY_BEFORE]
+    memory[MEM_W1_EARLIER] = memory[MEM_W1_BEFORE]
+    memory[MEM_W2_EARLIER] = memory[MEM_W2_BEFORE]
     memory[MEM_FX_BEFORE] = f1p
     memory[MEM_FY_BEFORE] = f2p
     memory[MEM_W1_BEFORE] = memory[MEM_W1]

@@ -22,12 +22,13 @@ from typing import NamedTuple
 import numpy as np
 
 # The contact memory of the implicit creep forces (RunState.contact_memory[c, MEM_*]): the last
-# step's normal force, creep forces and spin moment, the creep forces of the step before, the creep
-# velocities (m/s) of both (the Newton start extrapolates them) and the Broyden Jacobian dF/dw
+# step's normal force, creep forces and spin moment, the creep forces and creep velocities (m/s) of
+# the last three steps (the Newton start extrapolates them) and the Broyden Jacobian dF/dw
 # (N per m/s) of the creep forces on the creep velocities.
 (MEM_N, MEM_FX, MEM_FY, MEM_MZ, MEM_FX_BEFORE, MEM_FY_BEFORE, MEM_J11, MEM_J12, MEM_J21, MEM_J22,
- MEM_W1, MEM_W2, MEM_W1_BEFORE, MEM_W2_BEFORE) = range(14)
-N_MEMORY = 14
+ MEM_W1, MEM_W2, MEM_W1_BEFORE, MEM_W2_BEFORE, MEM_FX_EARLIER, MEM_FY_EARLIER, MEM_W1_EARLIER,
+ MEM_W2_EARLIER) = range(18)
+N_MEMORY = 18
 
 
 class Stepping(NamedTuple):
