@@ -61,6 +61,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self._loaded = False                       # the page has loaded in the browser
         self._early: list = []                     # deliveries waiting for the page to load
         self._deliveries = threading.Lock()
+        self._session_started = False
         self._use_3d = viewer3d
         self._hub = None
         if state is None:
@@ -215,6 +216,8 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self.state.upload(event.new)
 
     def __panel__(self):
+        """The compact view (notebooks; served too): alert, status and the three plots."""
+        self._start_session()
         self.state.initialise()
         return pn.Column(self._alert(), self._status(),
                          pn.pane.Bokeh(self.campbell.figure, sizing_mode="stretch_width"),
@@ -224,11 +227,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
     def page(self):
         """The served page (BootstrapTemplate, no font or CDN request): sent at once, filled as the
         state's background computations finish."""
-        if self._doc is not None:
-            from bokeh.events import ConnectionLost
-            self._doc.on_session_destroyed(self._session_closed)
-            self._doc.on_event(ConnectionLost, self._connection_lost)
-            pn.state.onload(self._page_loaded)
+        self._start_session()
         speed = pn.widgets.FloatSlider.from_param(self.state.param.speed_kmh, sizing_mode="stretch_width")
         speed.jslink(self.campbell.speed, value="location")     # the speed line follows in the browser at once
         upload = pn.widgets.FileInput(accept=".json", sizing_mode="stretch_width", label="Upload geometry (JSON)")
@@ -254,6 +253,16 @@ class CorrugationExplorer(pn.viewable.Viewer):
                                              main=[pn.Column(*main, sizing_mode="stretch_width")])
 
     # -- the session --------------------------------------------------------------------------------
+    def _start_session(self) -> None:
+        """Served: end the session's work with its tab, and deliver results once the page has loaded."""
+        if self._doc is None or self._session_started:
+            return
+        from bokeh.events import ConnectionLost
+        self._session_started = True
+        self._doc.on_session_destroyed(self._session_closed)
+        self._doc.on_event(ConnectionLost, self._connection_lost)
+        pn.state.onload(self._page_loaded)
+
     def _deliver(self, callback) -> None:
         """``callback`` on the session's next tick, with its document lock (what the state's engine hands
         in), once the page has loaded; nothing once the session has ended. Callable from any thread."""
