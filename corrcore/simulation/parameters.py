@@ -92,7 +92,12 @@ class SimulationParameters:
     wear_dx        m       1e-3: spacing of the rail mesh and of the profile along x.
     wear_ny        -       41 nodes across the railhead, from -wear_half_width to +wear_half_width.
     wear_half_width m      0.02.
-    fastsim_grid   -       (nx, ny) of FASTSIM; None = the contact module's default.
+    fastsim_grid   -       (40, 12): FASTSIM's elements along x and strips across (None = the contact
+                           module's default, 48 x 16). Against 96 x 32 the paper cases' forces are within
+                           0.1 % and the wear per passage within 0.9 % (sum), 0.3 % (largest) and 1.6 %
+                           (1x), as close as 48 x 16 (0.7 / 0.3 / 1.2 %) at 62 % of its cost; 40 x 12
+                           changes the forces by < 0.1 % and the wear by < 0.4 % against 48 x 16
+                           (docs/simulation.md, "Integrator and its convergence").
     record_every   -       1: store every n-th step of the recorded passage.
     journal_mass   kg      0: translational, non-rotating mass lumped at each journal (axlebox,
                            bearing), added to the FE wheelset's mass matrix. 0 (default) = the FE
@@ -122,7 +127,7 @@ class SimulationParameters:
     wear_dx: float = 1e-3
     wear_ny: int = 41
     wear_half_width: float = 0.02
-    fastsim_grid: tuple | None = None
+    fastsim_grid: tuple | None = (40, 12)
     record_every: int = 1
     suspension: PrimarySuspension = PrimarySuspension()
     journal_mass: float | str = 0.0
