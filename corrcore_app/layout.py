@@ -25,7 +25,8 @@ def sidebar(state, speed, upload, case_buttons) -> list:
     ``upload`` widget), track, wear."""
     return [
         pn.pane.Markdown("### Operating point"),
-        speed, _inputs(state, ["wavelength_cm", "amplitude_um"], throttled=True),
+        pn.Column(speed, margin=(5, 10), sizing_mode="stretch_width"),      # aligned with pn.Param's widgets
+        _inputs(state, ["wavelength_cm", "amplitude_um"], throttled=True),
         pn.pane.Markdown("Paper cases:"), *case_buttons,
         pn.pane.Markdown("### Wheelset"),
         _inputs(state, ["geometry", "model_kind", "stress_stiffening"]),
