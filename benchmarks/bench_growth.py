@@ -1,4 +1,4 @@
-"""Growth map benchmarks (issue 10, item 4): a 61 speeds x 121 wavelengths map after the model is
+"""Growth map benchmarks: a 61 speeds x 121 wavelengths map after the model is
 built (the default ring and the paper's 11-bay ring), the model build, and the whole
 ``corrcore growth`` process for that map (warm: numba cache and wheelset model cache filled)."""
 

@@ -1,4 +1,4 @@
-"""The server's event loop never computes (issue 11, item 5), driven in headless Chromium.
+"""The server's event loop never computes, driven in headless Chromium.
 
 The app is served in this process (_app_server.served_in_process) so a test can hold a computation:
 a *gate* wraps one of the state's compute functions and blocks the worker thread that calls it until

@@ -1,4 +1,4 @@
-"""The app survives its users (issue 9, items 2, 3 and 7), in Python without a browser.
+"""The app survives its users, in Python without a browser.
 
 New wheelset models are built in a child process under memory and time limits and reach the app
 through the model cache; a refused or failed build sets the state's error (the page's alert), keeps

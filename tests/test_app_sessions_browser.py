@@ -1,4 +1,4 @@
-"""Browser sessions are separate and end cleanly (issue 9, items 2 and 3), driven in headless Chromium.
+"""Browser sessions are separate and end cleanly, driven in headless Chromium.
 
 The app is served in this process (``pn.serve``, threaded; _app_server.served_in_process) so the tests
 can look at the server's objects: each session's own viser server and the clients connected to it, and

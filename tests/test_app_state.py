@@ -327,7 +327,7 @@ def test_the_view_shows_the_state_and_sets_its_inputs(state):
 
 def test_the_mode_widget_and_the_scene_agree_after_a_geometry_change(paper_model):
     """The page's Mode selector, the state's mode and the 3D scene show the same mode, at the start and
-    after a new geometry (issue 12, item 1: the selector showed one mode, the scene another)."""
+    after a new geometry (the selector once showed one mode, the scene another)."""
     import panel as pn
 
     from corrcore_app.explorer import CorrugationExplorer

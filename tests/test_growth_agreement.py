@@ -1,4 +1,4 @@
-"""The linear growth model against the time simulation (issue 10, item 2).
+"""The linear growth model against the time simulation.
 
 Each point runs the coupled time simulation (corrcore.simulation.simulate, default parameters) with a
 roughness of 10 um on both rails on the same ring and takes the 1x component of the wear

@@ -1,4 +1,4 @@
-"""``corrcore simulate`` and ``corrcore evolve``: the JSON contract of issue 4 item 9 and one-line
+"""``corrcore simulate`` and ``corrcore evolve``: the JSON contract and one-line
 errors (exit 2, no traceback), driven as a user would. Short cases: 8 bays (the fewest allowed), dt = 2e-5 s."""
 
 from __future__ import annotations

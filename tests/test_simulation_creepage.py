@@ -1,4 +1,4 @@
-"""Creepages from the kinematics (issue 4, item 3): rigid-wheelset textbook cases on the Eulerian rows.
+"""Creepages from the kinematics: rigid-wheelset textbook cases on the Eulerian rows.
 
 Source of the expected values: classic wheelset kinematics (e.g. Knothe & Stichel, "Rail Vehicle
 Dynamics", Springer 2017, ch. 4; Iwnicki, "Handbook of Railway Vehicle Dynamics", 2006, ch. 4):

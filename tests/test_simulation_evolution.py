@@ -1,4 +1,4 @@
-"""The evolution loop (issue 4, item 7): progress, cancel, checkpoint, and the paper's factor check."""
+"""The evolution loop: progress, cancel, checkpoint, and the paper's factor check."""
 
 from __future__ import annotations
 

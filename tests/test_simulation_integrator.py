@@ -89,7 +89,7 @@ def _passage(factory, dt):
 
 def test_dt_convergence(small_stepper_factory):
     """The default dt (2e-5 s) against a quarter of it (5e-6 s) changes the peak contact forces by
-    < 1 % and the wear per passage by < 2 % (issue 4, item 4; issue 11, item 8), on the short rough
+    < 1 % and the wear per passage by < 2 % (docs/simulation.md, convergence), on the short rough
     case (2 bays, 0.1 m, 100 um, 142 km/h)."""
     from corrcore.simulation.parameters import SimulationParameters
     a = _passage(small_stepper_factory, SimulationParameters().dt)

@@ -1,4 +1,4 @@
-"""``corrcore growth``: linear corrugation growth rate per passage over speed x wavelength (issue 10).
+"""``corrcore growth``: linear corrugation growth rate per passage over speed x wavelength.
 
     corrcore growth --speeds-kmh A:B:N --wavelengths-m A:B:M [--bays N] [--model rotating|nonrotating|rigid]
                     [--paper-form] [--geometry FILE] [--params FILE] [--sidebands S] --json

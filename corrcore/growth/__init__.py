@@ -1,4 +1,4 @@
-"""Linear (frequency-domain) corrugation growth on the coupled wheelset-track-contact model (issue 10).
+"""Linear (frequency-domain) corrugation growth on the coupled wheelset-track-contact model.
 
     from corrcore.growth import GrowthModel
     model = GrowthModel(n_bays=11)                      # the time simulation's matrices and defaults

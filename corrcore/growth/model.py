@@ -1,4 +1,4 @@
-"""The linear corrugation growth model on the coupled wheelset-track-contact system (issue 10).
+"""The linear corrugation growth model on the coupled wheelset-track-contact system.
 
 For a roughness z = A sin(k x) on both rails the contact forces, creepages and wear fluctuate with
 exp(i w t), w = V k, and, through the sleepers, at the sidebands w + m Omega_s (Omega_s = 2 pi V / d).

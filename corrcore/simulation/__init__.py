@@ -1,4 +1,4 @@
-"""Coupled wheelset-track simulation, Archard wear per passage and corrugation evolution (issue 4).
+"""Coupled wheelset-track simulation, Archard wear per passage and corrugation evolution.
 
 Typical use::
 

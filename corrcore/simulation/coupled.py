@@ -1,4 +1,4 @@
-"""Assembly of the coupled wheelset-track-contact system (issue 4, item 4) as plain arrays.
+"""Assembly of the coupled wheelset-track-contact system as plain arrays.
 
 Wheelset (paper eq. 39, Eulerian coordinates q_w; unit modal mass plus optional journal masses
 M = I + m_j sum_j Phi_j^T Phi_j, m_j = 0 by default: the wheelset of the Campbell diagram):

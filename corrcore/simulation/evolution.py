@@ -1,4 +1,4 @@
-"""Corrugation evolution (issue 4, item 7; paper Fig. 1 loop and section 4).
+"""Corrugation evolution (paper Fig. 1 loop and section 4).
 
     for k in 1 .. K:  simulate one passage on the current profile -> wear depth w_k(x)
                       profile <- profile - factor * w_k(x)       (the wear along the rail: the

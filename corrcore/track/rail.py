@@ -1,7 +1,7 @@
 """Cyclic rail modes in closed form: Timoshenko bending (vertical, lateral) and St Venant torsion.
 
 A rail of length L with periodic boundary conditions (the cyclic track, paper section 2.1 and
-PAPER_NOTES section 1) has modes of wavenumber k_n = 2 pi n / L, n = 0, 1, 2, ... For each n there is
+docs/theory.md, section 5) has modes of wavenumber k_n = 2 pi n / L, n = 0, 1, 2, ... For each n there is
 a cosine family and a sine family with the same frequency (n >= 1).
 
 Timoshenko beam (deflection w, section rotation psi, shear strain w' - psi):

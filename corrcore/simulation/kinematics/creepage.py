@@ -1,4 +1,4 @@
-"""Creepages of a wheel on a rail from the Eulerian wheelset and the modal track (issue 4, item 3).
+"""Creepages of a wheel on a rail from the Eulerian wheelset and the modal track.
 
 Axes: x along the track (direction of travel), y lateral, z up; rail 0 at y = +a, rail 1 at y = -a.
 The wheel spins with Omega = V / r0 about +y (spin increases phi; the bottom point phi = pi moves
