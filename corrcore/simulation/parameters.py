@@ -22,7 +22,7 @@ MAX_LEAD_IN = 40.0
 class PrimarySuspension:
     """Spring-damper from each axle journal to a fixed frame (per journal, x / y / z).
 
-    The paper models only the wheelset (docs/theory.md, section 5); the suspension holds its rigid-body
+    The paper models only the wheelset (docs/theory.md, section 1); the suspension holds its rigid-body
     modes. Values per axlebox of the order of the Manchester benchmark passenger vehicle's primary
     suspension (Iwnicki, "The Manchester Benchmarks for Rail Vehicle Simulation", VSD 30, 1998):
     stiffness_x  N/m    31.4e6   longitudinal
