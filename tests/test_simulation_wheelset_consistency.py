@@ -101,20 +101,14 @@ def branches(paper_model):
     return speeds, wheel_mean, np.array([f[0] for f in fwd]), np.array([b[0] for b in bwd])
 
 
-def test_coupled_wheelset_has_the_BF_crossing(branches):
-    speeds, wheel, fwd, _ = branches
-    v, f = _crossing(speeds, wheel, fwd)
-    v0, f0 = CROSSINGS["B-F"]
-    assert abs(v - v0) <= 2.0                   # issue: within 2 km/h of 142 km/h
-    assert abs(f - f0) <= 0.5                   # and 0.5 Hz of 360.8 Hz
-
-
-def test_coupled_wheelset_has_the_BB_crossing(branches):
-    speeds, wheel, _, bwd = branches
-    v, f = _crossing(speeds, wheel, bwd)
-    v0, f0 = CROSSINGS["B-B"]
-    assert abs(v - v0) <= 2.0                   # issue: within 2 km/h of 198 km/h
-    assert abs(f - f0) <= 0.5                   # and 0.5 Hz of 352.5 Hz
+@pytest.mark.parametrize("key, partner", [("B-F", 2), ("B-B", 3)])
+def test_coupled_wheelset_has_the_paper_crossings(branches, key, partner):
+    """The backward wheel mode crosses the forward (B-F) and the backward (B-B) third bending."""
+    speeds, wheel = branches[0], branches[1]
+    v, f = _crossing(speeds, wheel, branches[partner])
+    v0, f0 = CROSSINGS[key]
+    assert abs(v - v0) <= 2.0                   # issue: within 2 km/h of 142 (B-F) / 198 km/h (B-B)
+    assert abs(f - f0) <= 0.5                   # and 0.5 Hz of 360.8 / 352.5 Hz
 
 
 def test_table2_journal_masses_detune_the_wheelset(paper_model):

@@ -52,33 +52,29 @@ def step_equivalence(ws) -> dict:
             "20x5000": _evolution("simulation_1", ws, 20, 5000.0)}
 
 
-def damping_sensitivity(ws, ratios=(0.0005, 0.001, 0.002, 0.005, 0.01), simulations=20, factor=5000.0) -> dict:
-    """Both cases, evolution and one passage, for each wheelset modal damping ratio."""
+def _variants(ws, variants: dict, simulations: int, factor: float) -> dict:
+    """Both cases, evolution and one passage, for each {label: parameter overrides}."""
     out = {}
-    for z in ratios:
+    for label, overrides in variants.items():
         for name in CASES:
-            out[f"{name}/zeta={z:g}"] = {**_evolution(name, ws, simulations, factor, wheelset_damping_ratio=z),
-                                         "passage": _passage(name, ws, wheelset_damping_ratio=z)}
+            out[f"{name}/{label}"] = {**_evolution(name, ws, simulations, factor, **overrides),
+                                      "passage": _passage(name, ws, **overrides)}
     return out
+
+
+def damping_sensitivity(ws, ratios=(0.0005, 0.001, 0.002, 0.005, 0.01), simulations=20, factor=5000.0) -> dict:
+    """Both cases for each wheelset modal damping ratio."""
+    return _variants(ws, {f"zeta={z:g}": {"wheelset_damping_ratio": z} for z in ratios}, simulations, factor)
 
 
 def tread_comparison(ws, simulations=20, factor=5000.0) -> dict:
     """1:40 cone (default) against a cylindrical tread, both cases."""
-    out = {}
-    for label, gamma in (("cone_1_40", 0.025), ("cylinder", 0.0)):
-        for name in CASES:
-            out[f"{name}/{label}"] = {**_evolution(name, ws, simulations, factor, conicity=gamma),
-                                      "passage": _passage(name, ws, conicity=gamma)}
-    return out
+    return _variants(ws, {"cone_1_40": {"conicity": 0.025}, "cylinder": {"conicity": 0.0}}, simulations, factor)
 
 
 def journal_mass_comparison(ws, simulations=20, factor=5000.0) -> dict:
-    """FE wheelset alone (default) against the Table 2 journal masses, both cases."""
-    out = {}
-    for name in CASES:
-        out[f"{name}/table2"] = {**_evolution(name, ws, simulations, factor, journal_mass="table2"),
-                                 "passage": _passage(name, ws, journal_mass="table2")}
-    return out
+    """The Table 2 journal masses (the FE wheelset alone is the default), both cases."""
+    return _variants(ws, {"table2": {"journal_mass": "table2"}}, simulations, factor)
 
 
 def lead_in_convergence(ws, rings=(1, 2, 4, 8, 16)) -> dict:
