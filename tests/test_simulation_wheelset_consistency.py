@@ -112,8 +112,8 @@ def test_coupled_wheelset_has_the_paper_crossings(branches, key, partner):
 
 
 def test_table2_journal_masses_detune_the_wheelset(paper_model):
-    """The explicit option: 616 kg per journal moves third bending from 356 to ~313 Hz and first
-    bending from 102 to ~84 Hz at rest (docs/simulation.md). Measured 312.6 / 84.4 Hz; tolerance 2 %.
+    """The explicit option: 607 kg per journal moves third bending from 357 to ~312 Hz and first
+    bending from 102 to ~85 Hz at rest (docs/simulation.md). Measured 312.2 / 84.8 Hz; tolerance 2 %.
     (The lumped masses mix the bending shapes, so the modes are taken in order within n = 1.)"""
     freqs, _, _ = _roots(paper_model, 0.0, 1, journal_mass="table2")
     bending = np.unique(np.round(np.sort(freqs), 3))

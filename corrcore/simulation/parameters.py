@@ -101,14 +101,15 @@ class SimulationParameters:
     record_every   -       1: store every n-th step of the recorded passage.
     journal_mass   kg      0: translational, non-rotating mass lumped at each journal (axlebox,
                            bearing), added to the FE wheelset's mass matrix. 0 (default) = the FE
-                           wheelset alone (1467 kg for the paper wheelset): the coupled run then has
+                           wheelset alone (1486 kg for the paper wheelset): the coupled run then has
                            exactly the modes and crossings of the Campbell diagram and the receptances
-                           (Table 3 within 0.5 %, B-F and B-B within 0.3 km/h). Table 2's 2700 kg is
-                           not reached. "table2" = half the difference between 2700 kg and the FE
-                           model's mass (corrcore.simulation.coupled.table2_journal_mass: 616 kg per
-                           journal for the paper wheelset; 0 for a solid that is not a wheelset).
-                           That option DETUNES the wheelset: third bending 356 -> 313 Hz, first
-                           bending 102 -> 84 Hz at rest, so neither B-F nor B-B exists in the coupled
+                           (Table 3 within 0.55 %; B-F 143.3 km/h / 361.0 Hz, B-B 196.8 km/h /
+                           352.25 Hz). Table 2's 2700 kg is not reached. "table2" = half the
+                           difference between 2700 kg and the FE model's mass
+                           (corrcore.simulation.coupled.table2_journal_mass: 607 kg per journal for
+                           the paper wheelset; 0 for a solid that is not a wheelset).
+                           That option DETUNES the wheelset: third bending 357 -> 312 Hz, first
+                           bending 102 -> 85 Hz at rest, so neither B-F nor B-B exists in the coupled
                            run (docs/simulation.md, "Wheelset mass").
     """
 
