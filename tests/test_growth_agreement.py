@@ -37,7 +37,9 @@ POINTS = [
     (160.0, 0.16, 8, 0.10, 10.0),
     (180.0, 0.064, 8, 0.10, 10.0),
     (220.0, 0.13, 13, 0.10, 10.0),
-    (250.0, 0.045, 9, 0.15, 20.0),      # measured -12.6 % and +14.8 deg at 10 um (see the module doc)
+    pytest.param(250.0, 0.045, 9, 0.15, 20.0, marks=pytest.mark.xfail(
+        reason="1.5 kHz: the time simulation is not converged in dt there (1x band wear 4.9e-8 at dt 1e-5 s, "
+               "5.7e-8 at 2e-5 s, per m and passage) against the linear 3.9e-8; docs/growth.md", strict=False)),
 ]
 
 

@@ -60,7 +60,10 @@ class SimulationParameters:
                            dt = 5e-6 s it changes the forces of the paper cases by < 0.3 %, the wear per
                            passage (sum, largest) by < 0.4 % and its 1x component by < 1 %
                            (docs/simulation.md, "Integrator and its convergence"); 1e-5 s halves those
-                           changes (x 4 smaller) at twice the cost. The contact patch moves V dt per step
+                           changes (x 4 smaller) at twice the cost. Not converged at short wavelengths and
+                           high speed: at 250 km/h, 0.045 m (1.5 kHz) the 1x band wear of a 10 um roughness
+                           is 4.9e-8 at 1e-5 s and 5.7e-8 at 2e-5 s per m and passage (+16 %): use a
+                           smaller --dt there. The contact patch moves V dt per step
                            (0.8 mm at 142 km/h, 3 mm at 540 km/h) against a patch ~15 mm long.
     lead_in        -       None: start-up length in cyclic track lengths run (and discarded) before the
                            recorded passage. The run starts from the static equilibrium on the rough
@@ -92,12 +95,12 @@ class SimulationParameters:
     wear_dx        m       1e-3: spacing of the rail mesh and of the profile along x.
     wear_ny        -       41 nodes across the railhead, from -wear_half_width to +wear_half_width.
     wear_half_width m      0.02.
-    fastsim_grid   -       (40, 12): FASTSIM's elements along x and strips across (None = the contact
-                           module's default, 48 x 16). Against 96 x 32 the paper cases' forces are within
-                           0.1 % and the wear per passage within 0.9 % (sum), 0.3 % (largest) and 1.6 %
-                           (1x), as close as 48 x 16 (0.7 / 0.3 / 1.2 %) at 62 % of its cost; 40 x 12
-                           changes the forces by < 0.1 % and the wear by < 0.4 % against 48 x 16
-                           (docs/simulation.md, "Integrator and its convergence").
+    fastsim_grid   -       None = the contact module's default, 48 x 16. 40 x 12 is as close to 96 x 32
+                           at the paper cases (forces within 0.1 %, wear per passage within 0.9 / 0.3 /
+                           1.6 % sum / largest / 1x) at 62 % of the cost, but at short wavelengths it
+                           moves the linear growth model's wear (250 km/h, 0.045 m: 3.9e-8 -> 5.6e-8
+                           per m and passage) and the time simulation's 1x band wear (5.7e-8 -> 4.7e-8),
+                           so it is not the default (docs/simulation.md, "Integrator and its convergence").
     record_every   -       1: store every n-th step of the recorded passage.
     journal_mass   kg      0: translational, non-rotating mass lumped at each journal (axlebox,
                            bearing), added to the FE wheelset's mass matrix. 0 (default) = the FE
@@ -128,7 +131,7 @@ class SimulationParameters:
     wear_dx: float = 1e-3
     wear_ny: int = 41
     wear_half_width: float = 0.02
-    fastsim_grid: tuple | None = (40, 12)
+    fastsim_grid: tuple | None = None
     record_every: int = 1
     suspension: PrimarySuspension = PrimarySuspension()
     journal_mass: float | str = 0.0
