@@ -60,6 +60,8 @@ def reference_steps(stepper, n_steps):
     prev = st.contact_memory.copy()
     fw = s.constant_force(stepper.u_ref)
     K, C = s.K_track, s.C_track
+    A = s.Minv @ s.Kw
+    A = A - dt**2 / 12 * A @ A                # the loop's dispersion-corrected wheelset stiffness
     wheel_rows = np.concatenate([s.Pw, s.Th], axis=1)                # (2, 5, nw): u_x, u_y, u_z, theta_y, theta_z
     blocks = [slice(s.rail_off[c], s.rail_off[c] + s.n_rail) for c in (0, 1)]
     recs = []
@@ -67,7 +69,7 @@ def reference_steps(stepper, n_steps):
         i = stepper.step_index + step
         vws = vw + 0.5 * dt * aw_prev
         vts = vt + 0.5 * dt * at_prev
-        aw_nc = s.Minv @ (fw - s.Dw @ vws - s.Kw @ qw)
+        aw_nc = s.Minv @ (fw - s.Dw @ vws) - A @ qw
         at_nc = -K @ qt - C @ vts
         x = V * dt * i
         R, N, delta, dy, force = [], [], [], [], []

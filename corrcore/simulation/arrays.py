@@ -42,7 +42,8 @@ class WheelsetArrays(NamedTuple):
     """Wheelset (nw coordinates), premultiplied by M^-1 (M = I unless journal masses are lumped on):
     q'' = f - D q' - K q + sum_c (G_c^T F_c + G_theta,c^T n M_c).
 
-    D, K (nw, nw); f (nw,) the constant force (load, centrifugal, spring reference k u_ref);
+    D, K (nw, nw) (K with the leapfrog's dispersion correction, CoupledSystem.wheelset_arrays);
+    f (nw,) the constant force (load, centrifugal, spring reference k u_ref);
     P (2, 3, nw) displacement rows Phi_c at the contact points; P_conv (2, 3, nw) Omega x the
     convective rows (vertical row zero); Theta (2, 2, nw) rotation rows (theta_y, theta_z);
     G (2, 3, nw), G_theta (2, 2, nw): M^-1 Phi_c^T, M^-1 Theta_c^T as rows; mobility (2, 2, 5, 5):

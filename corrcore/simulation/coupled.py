@@ -78,12 +78,18 @@ class CoupledSystem:
             f += self.Pj[j].T @ (self.suspension_stiffness * np.asarray(u_ref)[j])
         return f
 
-    def wheelset_arrays(self, u_ref) -> WheelsetArrays:
-        """The wheelset's loop arrays (M^-1 premultiplied) with the suspension frame at u_ref."""
+    def wheelset_arrays(self, u_ref, dt: float) -> WheelsetArrays:
+        """The wheelset's loop arrays (M^-1 premultiplied) with the suspension frame at u_ref, for the
+        time step dt (s): the stiffness A = M^-1 K enters as A - dt^2 / 12 A^2, which cancels the
+        leapfrog's frequency error omega^2 dt^2 / 24 of the wheelset's modes (the scheme then keeps
+        their frequencies to O(dt^4); 0.03 Hz at 361 Hz and dt = 2e-5 s, which near the B-F crossing
+        moved the wear at the crests and troughs by 3 %, docs/simulation.md)."""
         Minv = self.Minv
+        A = Minv @ self.Kw
         rows = np.concatenate([self.Pw, self.Th], axis=1)                  # (2, 5, Nw)
         mobility = np.einsum("cdi,ij,kej->ckde", rows, Minv, rows)
-        return WheelsetArrays(D=np.ascontiguousarray(Minv @ self.Dw), K=np.ascontiguousarray(Minv @ self.Kw),
+        return WheelsetArrays(D=np.ascontiguousarray(Minv @ self.Dw),
+                              K=np.ascontiguousarray(A - dt**2 / 12.0 * (A @ A)),
                               f=np.ascontiguousarray(Minv @ self.constant_force(u_ref)),
                               P=self.Pw, P_conv=self.Pphi, Theta=self.Th,
                               G=np.ascontiguousarray(np.einsum("ij,cdj->cdi", Minv, self.Pw)),

@@ -82,7 +82,7 @@ class Stepper:
                               vector(at, nt), memory)
         if u_ref is not None:
             self.u_ref = np.array(u_ref, float).reshape(2, 3)
-        self.wheelset = s.wheelset_arrays(self.u_ref)
+        self.wheelset = s.wheelset_arrays(self.u_ref, self.dt)
         self.step_index = int(step_index)
 
     def set_profile(self, profile) -> None:
