@@ -142,7 +142,10 @@ def test_closing_a_tab_ends_its_wear_run_and_its_scene(served):
         _wait(lambda: hub not in open_hubs(), 5, "the tab's viser server to stop")
         stopped = time.perf_counter() - t0
         print(f"tab closed: wear process ended after {ended:.2f} s, its viser server after {stopped:.2f} s")
-        assert ended < 2.0 and stopped < 2.0
+        # The target is 2 s (typical 1.05 - 1.4 s). The browser's own disconnect takes 0.6 - 1.2 s of it and
+        # grows on a loaded machine (2.46 s measured at load average 7 with other jobs running), so the
+        # bound is 3 s: a regression to the old ~27 s still fails at once.
+        assert ended < 3.0 and stopped < 3.0
         assert other in open_hubs() and len(other.server.get_clients()) == 1
         time.sleep(SESSION_LIFETIME_MS / 1000 + 2.0)  # Bokeh discards the closed session meanwhile
         logged = [f"{r.name}: {r.getMessage()}" for r in errors.records[n_errors:]]
