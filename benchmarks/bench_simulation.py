@@ -41,6 +41,16 @@ def _cold_seconds(empty_numba_cache: bool) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def _cpu_best_of(func, repeat: int) -> float:
+    """Smallest CPU time (s) of this thread over ``repeat`` calls of ``func()``."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.thread_time()
+        func()
+        best = min(best, time.thread_time() - t0)
+    return best
+
+
 @njit(cache=True)
 def _repeat_track(track, q, v, m):
     from_kernel = np.zeros(q.size)
@@ -108,8 +118,10 @@ def run():
     st.run(200)
     n = st.steps_per_passage
     yield "steps per passage (6.6 m at 142 km/h)", n, "steps"
-    t_pass = best_of(lambda: record_passage(st), 2)
+    t_pass = best_of(lambda: record_passage(st), 3)
     yield "one passage of simulation 1, rotating flexible, after JIT (forces + wear)", t_pass, "s"
+    yield "same, CPU time of the thread (what the load of other processes does not add)", \
+        _cpu_best_of(lambda: record_passage(st), 3), "s"
     t_nowear = best_of(lambda: st.run(n, record_every=n), 2)
     yield "one passage without recording / wear (time loop only)", t_nowear, "s"
     yield "time step, all included", t_pass / n * 1e6, "us"
@@ -157,17 +169,20 @@ def run():
 
     # the evolution: build + lead-in + K simulations; timed at K = 3 and 6, extrapolated linearly
     times = {}
+    cpu = {}
     for k in (3, 6):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         ev = evolve(params, profile, k, 1000, wheelset_model=ws)
-        times[k] = time.perf_counter() - t0
+        times[k], cpu[k] = time.perf_counter() - t0, time.thread_time() - c0
         yield f"evolution: {k} simulations (build + lead-in + {k} passages)", times[k], "s"
     per = (times[6] - times[3]) / 3
     yield "evolution: one simulation of 1000 passages within it", per, "s"
     yield "evolution: 100 simulations x 1000, EXTRAPOLATED from the runs above", times[3] + 97 * per, "s"
+    yield "same, CPU time of the thread, extrapolated", cpu[3] + 97 * (cpu[6] - cpu[3]) / 3, "s"
     if os.environ.get("CORRCORE_BENCH_FULL_EVOLUTION") == "1":
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         evolve(params, profile, 100, 1000, wheelset_model=ws)
         yield "evolution: 100 simulations x 1000, measured", time.perf_counter() - t0, "s"
+        yield "same, CPU time of the thread", time.thread_time() - c0, "s"
     yield "peak memory (max RSS of this process)", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, "MB"
     del ev, rec
