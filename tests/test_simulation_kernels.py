@@ -87,7 +87,7 @@ def test_profile_height_matches_periodic_interpolation():
 
 @pytest.mark.parametrize("n_bays", [3, 8, 11])
 def test_track_forces_equal_dense(n_bays):
-    """K_local (CSR) + the seat coupling through the ring's DFT == dense K q + C v of the track
+    """K_local and C_local (CSR) + the seat coupling through the ring's DFT == dense K q + C v of the track
     (1e-10 relative), on rings of odd and even bays (the residue folding)."""
     from corrcore.simulation.arrays import TrackMatrices
     from corrcore.simulation.coupled import _csr, seat_coupling
@@ -97,7 +97,7 @@ def test_track_forces_equal_dense(n_bays):
     kp, cp = track.pad_coefficients()
     B = track.seat_operator().reshape(-1, track.n_dof)
     kr, cr = np.tile(kp, B.shape[0] // 3), np.tile(cp, B.shape[0] // 3)
-    tm = TrackMatrices(K_local=_csr(K - B.T @ (kr[:, None] * B)), C_local=_csr(C - B.T @ (cr[:, None] * B)),
+    tm = TrackMatrices(local=_csr(K - B.T @ (kr[:, None] * B), C - B.T @ (cr[:, None] * B)),
                        pads=seat_coupling(track, kp, cp))
     rng = np.random.default_rng(0)
     q, v = rng.normal(size=K.shape[0]), rng.normal(size=K.shape[0])

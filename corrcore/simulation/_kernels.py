@@ -37,7 +37,7 @@ from numba import njit
 
 from corrcore.contact._kernels import I_CFORCE, archard_deposit
 from corrcore.simulation._creep_kernels import creep_forces
-from corrcore.simulation.arrays import MEM_FX, MEM_FY, MEM_MZ, MEM_N, StepArrays
+from corrcore.simulation.arrays import MEM_FX, MEM_FY, MEM_MZ, MEM_N, ContactWork, StepArrays
 from corrcore.track._kernels import railhead_rows
 
 # columns of the per-step record of each contact
@@ -46,13 +46,14 @@ N_REC = 12
 
 
 @njit(cache=True, nogil=True)
-def csr_matvec_sub(A, x, out):
-    """out -= A x for A a CSR."""
-    indptr, indices, data = A.indptr, A.indices, A.data
+def csr_matvec_sub(A, q, v, out):
+    """out -= K q + C v for the two matrices of one CSR pattern A (A.stiffness, A.damping)."""
+    indptr, indices, k, c = A.indptr, A.indices, A.stiffness, A.damping
     for i in range(indptr.size - 1):
         acc = 0.0
         for p in range(indptr[i], indptr[i + 1]):
-            acc += data[p] * x[indices[p]]
+            j = indices[p]
+            acc += k[p] * q[j] + c[p] * v[j]
         out[i] -= acc
 
 
@@ -125,8 +126,7 @@ def track_accel(track, q, v, work, out):
     """out = -K q - C v of the track (TrackMatrices); work: scratch of :func:`pad_forces_sub`."""
     for j in range(out.size):
         out[j] = 0.0
-    csr_matvec_sub(track.K_local, q, out)
-    csr_matvec_sub(track.C_local, v, out)
+    csr_matvec_sub(track.local, q, v, out)
     pad_forces_sub(track.pads, q, v, work, out)
 
 
@@ -292,27 +292,23 @@ def apply_contact_force(c, wheelset, contact, rows, force, aw, at):
 
 
 @njit(cache=True, nogil=True)
-def contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memory, fields, rec):
+def contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memory, fields, work):
     """Both contacts at x_c: normal forces, creepages, Hertz + FASTSIM with the implicit creep forces,
-    all added to step.aw (wheel) and step.at (rails); rec (2, N_REC) gets this step's record.
+    all added to step.aw (wheel) and step.at (rails); work.record (2, N_REC) gets this step's record
+    and work.semi_b the lateral semi-axes b (0 out of contact) for the wear deposit.
 
-    rows (2, 5, n_rail): the railhead rows of both contacts; memory: RunState.contact_memory; fields:
-    FastsimFields. Returns the lateral semi-axes b (2,) for the wear deposit (0 out of contact)."""
+    rows: the railhead rows (5, n_rail) of both contacts; memory: RunState.contact_memory; fields: the
+    FASTSIM fields of both contacts (each a tuple of (ny, nx) arrays); work: a ContactWork."""
     h = 0.5 * stepping.dt
     speed = stepping.speed
     spin = wheelset.spin
-    force = np.zeros((2, 5))
-    normal = np.zeros(2)
-    delta = np.zeros(2)
-    dy = np.zeros(2)
+    force, final, dv = work.force, work.final, work.velocity
+    normal, delta, dy, semi_b = work.normal, work.delta, work.dy, work.semi_b
     for c in range(2):
         normal[c], delta[c], dy[c] = normal_contact(c, x_c, wheelset, contact, rows[c], railhead, step.qw, step.qt,
                                                     memory)
         contact_force_vector(c, contact, normal[c], memory[c, MEM_FX], memory[c, MEM_FY], memory[c, MEM_MZ],
                              force[c])
-    dv = np.zeros(5)
-    semi_b = np.zeros(2)
-    final = np.zeros((2, 5))
     for c in range(2):
         ny = contact.ny[c]
         nz = contact.nz[c]
@@ -320,17 +316,15 @@ def contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memor
         s1 = dv[0] + spin * (ny / nz) * dy[c]          # creep velocities at t_n with the last creep forces
         s2 = nz * dv[1] - ny * dv[2]
         phi = (spin * ny + ny * dv[3] + nz * dv[4]) / speed
-        f_c = (fields.element_x[c], fields.element_y[c], fields.element_area[c], fields.traction_x[c],
-               fields.traction_y[c], fields.pressure[c], fields.slip_x[c], fields.slip_y[c])
         a, b, fx, fy, mz, xi, eta, calls = creep_forces((s1, s2, phi), h, mobility, speed, delta[c], contact.law,
-                                                        memory[c], f_c)
+                                                        memory[c], fields[c])
         contact_force_vector(c, contact, normal[c], fx, fy, mz, final[c])
         memory[c, MEM_N] = normal[c]
         memory[c, MEM_FX] = fx
         memory[c, MEM_FY] = fy
         memory[c, MEM_MZ] = mz
         semi_b[c] = b if normal[c] > 0.0 else 0.0
-        r = rec[c]
+        r = work.record[c]
         r[REC_N] = normal[c]
         r[REC_FX] = fx
         r[REC_FY] = fy
@@ -345,7 +339,13 @@ def contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memor
         r[REC_CALLS] = calls
     for c in range(2):
         apply_contact_force(c, wheelset, contact, rows[c], final[c], step.aw, step.at)
-    return semi_b
+
+
+@njit(cache=True, nogil=True)
+def contact_fields(fields, c):
+    """The FASTSIM fields (FastsimFields) of contact c as a tuple of (ny, nx) arrays."""
+    return (fields.element_x[c], fields.element_y[c], fields.element_area[c], fields.traction_x[c],
+            fields.traction_y[c], fields.pressure[c], fields.slip_x[c], fields.slip_y[c])
 
 
 @njit(cache=True, nogil=True)
@@ -377,8 +377,11 @@ def run_steps(n_steps, i_start, stepping, wheelset, track, rail, contact, railhe
     step = StepArrays(qw, np.empty(nw), qt, np.empty(nt), np.empty(nw), np.empty(nt), vw, vt)
     vws, vts, aw, at = step.vw, step.vt, step.aw, step.at
     work = pad_work(track)
-    rows = np.empty((2, 5, rail.wavenumber.size))
-    one = np.zeros((2, N_REC))
+    rows_all = np.empty((2, 5, rail.wavenumber.size))
+    rows = (rows_all[0], rows_all[1])
+    fields_c = (contact_fields(fields, 0), contact_fields(fields, 1))
+    cwork = ContactWork(np.zeros((2, 5)), np.zeros((2, 5)), np.zeros(5), np.zeros(2), np.zeros(2), np.zeros(2),
+                        np.zeros(2), np.zeros((2, N_REC)))
     vol = 0.0
     lost = 0.0
     for k in range(n_steps):
@@ -392,17 +395,15 @@ def run_steps(n_steps, i_start, stepping, wheelset, track, rail, contact, railhe
         x_c = stepping.speed * dt * i
         for c in range(2):
             railhead_rows(rail, x_c, contact.e[c], rows[c])
-        semi_b = contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memory, fields, one)
+        contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memory, fields_c, cwork)
         if (k % rec_every) == 0:
             for c in range(2):
                 for r in range(N_REC):
-                    rec[k // rec_every, c, r] = one[c, r]
+                    rec[k // rec_every, c, r] = cwork.record[c, r]
         if wear.record:
             for c in range(2):
-                if semi_b[c] > 0.0:
-                    f_c = (fields.element_x[c], fields.element_y[c], fields.element_area[c], fields.traction_x[c],
-                           fields.traction_y[c], fields.pressure[c], fields.slip_x[c], fields.slip_y[c])
-                    d1, d2 = deposit_wear(c, x_c, stepping, contact, railhead, wear, f_c, semi_b[c])
+                if cwork.semi_b[c] > 0.0:
+                    d1, d2 = deposit_wear(c, x_c, stepping, contact, railhead, wear, fields_c[c], cwork.semi_b[c])
                     vol += d1
                     lost += d2
         for j in range(nw):

@@ -63,11 +63,13 @@ class WheelsetArrays(NamedTuple):
 
 
 class CSR(NamedTuple):
-    """A sparse matrix in compressed sparse rows (scipy's indptr, indices, data)."""
+    """Two sparse matrices of one pattern in compressed sparse rows (scipy's indptr, indices): the
+    stiffness and damping values on it, each (nnz,)."""
 
     indptr: np.ndarray
     indices: np.ndarray
-    data: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
 
 
 class SeatCoupling(NamedTuple):
@@ -100,11 +102,11 @@ class SeatCoupling(NamedTuple):
 class TrackMatrices(NamedTuple):
     """Track (unit modal mass): q'' = -K_local q - C_local q' - B^T (k_pad B q + c_pad B q') + Q.
 
-    K_local, C_local: block-diagonal parts (rail modes, sleepers); pads: the railpad coupling
+    local: K_local and C_local, the block-diagonal parts (rail modes, sleepers), on their common
+    pattern (CSR); pads: the railpad coupling
     (SeatCoupling; B the rail-seat operator, rows: pad relative motions z, y, twist per rail and sleeper)."""
 
-    K_local: CSR
-    C_local: CSR
+    local: CSR
     pads: SeatCoupling
 
 
@@ -177,6 +179,22 @@ class RunState(NamedTuple):
     vt: np.ndarray
     at: np.ndarray
     contact_memory: np.ndarray
+
+
+class ContactWork(NamedTuple):
+    """Scratch of one step's contact solve (allocated once per run_steps call): the contact force
+    vectors of both contacts with the last creep forces (force) and this step's (final), (2, 5); the
+    relative velocity (5,); normal forces, effective penetrations, relative lateral displacements and
+    lateral semi-axes (2,); the contacts' record of the step (2, N_REC)."""
+
+    force: np.ndarray
+    final: np.ndarray
+    velocity: np.ndarray
+    normal: np.ndarray
+    delta: np.ndarray
+    dy: np.ndarray
+    semi_b: np.ndarray
+    record: np.ndarray
 
 
 class StepArrays(NamedTuple):

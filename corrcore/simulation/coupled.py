@@ -120,11 +120,17 @@ class CoupledSystem:
         return railhead_rows(self.rail, x, self.frames[c].e)
 
 
-def _csr(A, rel_tol=1e-13) -> CSR:
-    A = np.array(A, dtype=float)
-    A[np.abs(A) <= rel_tol * np.abs(A).max()] = 0.0
-    m = scipy.sparse.csr_matrix(A)
-    return CSR(m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.astype(float))
+def _csr(K, C, rel_tol=1e-13) -> CSR:
+    """K and C on the union of their patterns (entries below rel_tol of each matrix's largest dropped)."""
+    K = np.array(K, dtype=float)
+    C = np.array(C, dtype=float)
+    K[np.abs(K) <= rel_tol * np.abs(K).max()] = 0.0
+    if np.abs(C).max() > 0.0:
+        C[np.abs(C) <= rel_tol * np.abs(C).max()] = 0.0
+    m = scipy.sparse.csr_matrix((K != 0.0) | (C != 0.0))
+    rows = np.repeat(np.arange(K.shape[0]), np.diff(m.indptr))
+    return CSR(m.indptr.astype(np.int64), m.indices.astype(np.int64), np.ascontiguousarray(K[rows, m.indices]),
+               np.ascontiguousarray(C[rows, m.indices]))
 
 
 def seat_coupling(track, stiffness, damping) -> SeatCoupling:
@@ -196,7 +202,7 @@ def assemble(wheelset_model, track, params: SimulationParameters, damped: bool =
         Dw=contiguous(ws.D), Kw=contiguous(ws.K), fw_load=ws.f, Pj=contiguous(ws.Pj),
         suspension_stiffness=ws.suspension_stiffness, Pw=contiguous(np.array(Pw)), Pphi=contiguous(np.array(Pphi)),
         Th=contiguous(np.array(Th)), K_track=K, C_track=C if damped else np.zeros_like(C),
-        track_matrices=TrackMatrices(K_local=_csr(K_local), C_local=_csr(C_local),
+        track_matrices=TrackMatrices(local=_csr(K_local, C_local),
                                      pads=seat_coupling(track, kp, cp if damped else np.zeros(3))),
         rail=track.railhead_modes, rail_off=np.array([track.rail_block(0).start, track.rail_block(1).start], np.int64),
         frames=frames, res_nn=np.array(res_nn), contact=contact, consts=contact.constants(),
