@@ -105,6 +105,9 @@ def receptance(model: RotatingModel, spin: float, frequency_hz, pairs=("zz", "xz
     system = model.system(model_kind, stress_stiffening=stress_stiffening, damping_ratio=damping_ratio)
     phi_in = model.Phi(*[[v] for v in p_in])[0]     # (3, N)
     phi_out = phi_in if point_out is None else model.Phi(*[[v] for v in p_out])[0]
+    if model_kind == "rigid":                        # the system holds the rigid-body coordinates only
+        keep = np.asarray(model.coords.rigid, bool)
+        phi_in, phi_out = phi_in[:, keep], phi_out[:, keep]
     omega = 2 * np.pi * f
     out = {f"H{a}{b}": np.empty(len(f), complex) for a, b in pairs}
     for start in range(0, len(f), CHUNK_FREQUENCIES):   # memory bounded by the chunk, not by len(f)
