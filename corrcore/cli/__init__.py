@@ -20,7 +20,7 @@ import warnings
 from corrcore.errors import InputError
 
 # Sub-command modules, in the order they appear in --help.
-COMMAND_MODULES = ["modes", "campbell", "receptance", "contact", "track_receptance", "simulate", "evolve", "growth"]
+COMMAND_MODULES = ["modes", "campbell", "receptance", "contact", "track_receptance", "simulate", "evolve", "growth", "sweep"]  # noqa: E501
 
 EXPECTED = (InputError, OSError, ValueError, TypeError, RecursionError)
 """Failures of the input, reported as the user's error (exit 2). ValueError and TypeError come from

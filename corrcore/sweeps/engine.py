@@ -1,0 +1,157 @@
+"""Running a sweep on Dask: a local cluster on loopback by default, any scheduler address otherwise.
+
+:func:`run_sweep` submits one task per point not yet done (corrcore.sweeps.point.compute_point),
+collects the answers as they complete (``distributed.as_completed``), writes the file every
+``checkpoint_seconds`` and at the end, and on KeyboardInterrupt cancels what is left, writes what is
+done and re-raises. The sweep's inputs are scattered once to every worker; the wheelset model and the
+tracks are built on the workers and kept there (corrcore.sweeps.point.worker_models).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import os
+import re
+import sys
+import time
+
+from corrcore.errors import InputError, check_integer
+from corrcore.sweeps.dataset import FAILED, empty_dataset, index, pending_points, resume, set_point, write
+from corrcore.sweeps.point import FIGURES, compute_point
+from corrcore.sweeps.spec import SweepSpec, check_spec
+
+MAX_LOCAL_WORKERS = 32
+"""Most worker processes of the local cluster (each holds about 0.3 GB: docs/sweeps.md)."""
+CONNECT_TIMEOUT = 20.0
+"""Seconds to wait for the scheduler of --scheduler."""
+ADDRESS = re.compile(r"^(tcp|tls|ws|wss)://[^\s/:]+:\d{1,5}$")
+
+
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it looks like a Dask scheduler address (tcp://host:port); InputError otherwise."""
+    if not ADDRESS.match(str(address)):
+        raise InputError(f"--scheduler = {str(address)[:80]!r} is not a scheduler address: expected "
+                         "tcp://host:port (as printed by `dask scheduler`)")
+    return str(address)
+
+
+def local_cluster(workers: int | None = None):
+    """A distributed.LocalCluster on loopback: ``workers`` processes (default: one per core) of one
+    thread each; scheduler, workers and dashboard listen on 127.0.0.1 only."""
+    from distributed import LocalCluster
+    n = (os.cpu_count() or 1) if workers is None else check_integer("--workers", workers, 1, MAX_LOCAL_WORKERS)
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+
+
+@contextlib.contextmanager
+def connect(scheduler: str | None = None, workers: int | None = None):
+    """A distributed.Client: of the scheduler at ``scheduler``, or of a new local cluster (closed on exit)."""
+    from distributed import Client
+    if scheduler is not None:
+        address = check_scheduler_address(scheduler)
+        try:
+            client = Client(address, timeout=CONNECT_TIMEOUT)
+        except OSError as exc:   # TimeoutError is an OSError
+            raise InputError(f"--scheduler = {address!r}: no Dask scheduler answered within {CONNECT_TIMEOUT:g} s "
+                             f"({type(exc).__name__}): start one with `dask scheduler` or check the address") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = local_cluster(workers)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+class Progress:
+    """Progress with ETA on a stream (stderr): one line at most every ``interval`` s, and the last.
+    On a terminal the line is rewritten in place."""
+
+    def __init__(self, stream=None, interval: float = 2.0, label: str = "corrcore sweep"):
+        self.stream, self.interval, self.label = stream or sys.stderr, interval, label
+        self.t0 = time.perf_counter()
+        self.last = -math.inf
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+
+    def __call__(self, done: int, failed: int, total: int) -> None:
+        now = time.perf_counter()
+        self.total = int(total)
+        if done < self.total and now - self.last < self.interval:
+            return
+        self.last = now
+        elapsed = now - self.t0
+        eta = elapsed / done * (self.total - done) if done else math.nan
+        text = (f"{self.label}: {done}/{self.total} points ({100 * done / max(self.total, 1):.0f} %"
+                f"{f', {failed} failed' if failed else ''}), elapsed {_clock(elapsed)}, ETA {_clock(eta)}")
+        end = "\n" if not self.tty or done >= self.total else ""
+        print(("\r" if self.tty else "") + text, end=end, file=self.stream, flush=True)
+
+
+def _clock(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "--:--"
+    s = int(round(seconds))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
+
+
+def run_sweep(spec: SweepSpec, out, client, *, progress=None, checkpoint_seconds: float = 30.0,
+              point=compute_point):
+    """Compute every point of ``spec`` not yet done in the file ``out`` (created if missing; resumed
+    if it holds the same inputs, InputError otherwise) on the Dask ``client``; returns the Dataset.
+
+    ``progress(done, failed, total)`` is called after each point (counts of this run's points); ``point``
+    is the task run per point (compute_point: a failed point is recorded with its error, and a task
+    that fails on its worker, e.g. a worker lost, is recorded the same way). On KeyboardInterrupt the
+    remaining tasks are cancelled, the points done are written and the interrupt is re-raised.
+    """
+    from distributed import as_completed
+
+    checked = check_spec(spec)
+    ds = resume(out, spec)
+    if ds is None:
+        ds = empty_dataset(spec, checked)
+    todo = pending_points(ds, spec)
+    write(ds, out)
+    if not todo:
+        return ds
+    shared = client.scatter(spec, broadcast=True, hash=False)
+    futures = {client.submit(point, shared, i, j, k, pure=False): (i, j, k) for i, j, k in todo}
+    done = failed = 0
+    last_write = time.perf_counter()
+    try:
+        for future in as_completed(futures):
+            i, j, k = futures[future]
+            try:
+                figures = future.result()
+            except Exception as exc:   # the task itself failed (a lost worker, an unpicklable answer)
+                figures = dict.fromkeys(FIGURES, float("nan"))
+                figures["error"] = " ".join(f"{type(exc).__name__}: {exc}".split())[:400] or type(exc).__name__
+            future.release()
+            set_point(ds, spec, i, j, k, figures)
+            done += 1
+            failed += int(ds["point_status"].values[index(spec, i, j, k)] == FAILED)
+            if progress is not None:
+                progress(done, failed, len(todo))
+            if time.perf_counter() - last_write >= checkpoint_seconds:
+                write(ds, out)
+                last_write = time.perf_counter()
+    except BaseException:
+        client.cancel(list(futures))
+        write(ds, out)
+        raise
+    write(ds, out)
+    return ds
+
+
+def sweep(spec: SweepSpec, out, scheduler: str | None = None, workers: int | None = None, progress=None):
+    """:func:`run_sweep` on a local cluster of ``workers`` processes, or on the scheduler at ``scheduler``."""
+    with connect(scheduler, workers) as client:
+        return run_sweep(spec, out, client, progress=progress)
