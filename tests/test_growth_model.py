@@ -164,7 +164,7 @@ def test_result_save_load_and_json(tmp_path):
     assert back.info == res.info
     with np.load(path, allow_pickle=False) as d:
         assert d["forces"].dtype == complex
-    d = json.loads(json.dumps(res.to_dict(), allow_nan=False))
+    d = json.loads(json.dumps(res.cli_dict(), allow_nan=False))
     assert np.asarray(d["growth_rate_per_passage"]).shape == (2, 3)
     assert set(d["forces"]) == {"N", "Fx", "Fy"} and set(d["creepages"]) == {"xi", "eta", "phi"}
     bad = tmp_path / "bad.npz"

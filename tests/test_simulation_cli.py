@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from corrcore.cli import main
+from corrcore.simulation.evolution import EvolutionResult
 
 FAST = ["--bays", "8", "--dt", "2e-5", "--lead-in", "0.2"]
 CASE = ["--speed-kmh", "142", "--wavelength-m", "0.1", "--amplitude-m", "1e-4"]
@@ -56,7 +57,7 @@ def test_evolve_json_contract_and_progress(capsys, tmp_path):
     init, final = np.array(r["profile_initial_m"]), np.array(r["profile_final_m"])
     assert np.all(final <= init + 1e-18)            # wear only removes material
     assert (init - final).max() > 0.0
-    assert int(np.load(out_file)["simulations_done"]) == 2
+    assert EvolutionResult.load(out_file).simulations_done == 2
 
 
 @pytest.mark.parametrize("argv, words", [
@@ -136,7 +137,7 @@ def test_sigint_saves_exits_130_and_resumes(tmp_path):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
-    done = int(np.load(out)["simulations_done"])
+    done = EvolutionResult.load(out).simulations_done
     assert 1 <= done < 6 and "continue with --resume" in err
     resumed = subprocess.run(base + ["--out", str(out), "--resume", "--json"], capture_output=True, text=True,
                              env=env, timeout=600)

@@ -14,7 +14,7 @@ import pytest
 from _simulation_fixtures import small_track  # noqa: E402
 
 from corrcore.errors import InputError
-from corrcore.simulation.evolution import evolve
+from corrcore.simulation.evolution import EvolutionResult, evolve
 from corrcore.simulation.parameters import SimulationParameters
 from corrcore.simulation.roughness import sinusoid
 
@@ -37,10 +37,10 @@ def test_progress_is_called_and_can_cancel(paper_model, tmp_path):
                track=small_track())
     assert calls == [(1, 5, 100.0), (2, 5, 200.0)]
     assert r.cancelled and r.simulations_done == 2 and r.passages == 200.0
-    saved = np.load(path)
-    assert int(saved["simulations_done"]) == 2 and bool(saved["cancelled"])
-    np.testing.assert_array_equal(saved["profile_final"], r.profile_final)
-    assert saved["history"].shape == (2, 2, 1200)
+    saved = EvolutionResult.load(path)                    # the checkpoint is an EvolutionResult file
+    assert saved.simulations_done == 2 and saved.cancelled and saved.state is not None
+    np.testing.assert_array_equal(saved.profile_final, r.profile_final)
+    assert saved.history.shape == (2, 2, 1200)
 
 
 def test_cancel_event_before_start(paper_model):

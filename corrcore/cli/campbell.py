@@ -1,4 +1,11 @@
-"""``corrcore campbell``: fixed-frame frequencies against speed, with branch crossings."""
+"""``corrcore campbell``: fixed-frame frequencies against speed, with branch crossings and instabilities.
+
+``--json`` prints ``{"speed_kmh", "speed_rad_s", "stress_stiffening", "branches", "crossings",
+"unstable"}``; every branch has ``frequency_hz`` (Hz) and ``growth_rate_1_per_s`` (-Im omega where
+positive, 1/s) at every speed, and ``unstable`` lists the branches growing faster than
+corrcore.wheelset.campbell.UNSTABLE_GROWTH_RATE: with ``--paper-form`` (eq. 39 as printed, no stress
+stiffening) the spinning rigid tilt (docs/theory.md section 3).
+"""
 
 from __future__ import annotations
 
@@ -35,7 +42,7 @@ def run(args) -> dict:
                              max_count=MAX_SPEEDS, unit="rad/s")
     model, fmax = load_from_args(args, geometry)
     spins = [spin_from_kmh(model, v) for v in speeds] if args.speeds_kmh is not None else speeds
-    return campbell(model, spins, f_max_hz=fmax, stress_stiffening=not args.paper_form).to_dict()
+    return campbell(model, spins, f_max_hz=fmax, stress_stiffening=not args.paper_form).cli_dict()
 
 
 def format_text(result) -> str:
@@ -44,4 +51,10 @@ def format_text(result) -> str:
     for c in result["crossings"]:
         lines.append(f"  crossing at {c['speed_kmh']:7.1f} km/h, {c['frequency_hz']:7.1f} Hz: "
                      f"{c['branches'][0]} x {c['branches'][1]}")
+    for u in result["unstable"]:
+        lines.append(f"  unstable from {u['from_speed_kmh']:7.1f} km/h: {u['branch']} (growth rate up to "
+                     f"{u['max_growth_rate_1_per_s']:.4g} 1/s at {u['at_speed_kmh']:.1f} km/h, "
+                     f"{u['frequency_hz']:.2f} Hz)")
+    if not result["unstable"]:
+        lines.append("  no unstable branch" + ("" if result["stress_stiffening"] else " (paper form, eq. 39)"))
     return "\n".join(lines)

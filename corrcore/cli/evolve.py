@@ -10,7 +10,8 @@ corrcore.simulation.parameters (the paper cases of docs/simulation.md). Prints `
 ``growth``: the roughness component at the roughness wavenumber before and after, wear at crests and
 troughs: corrcore.simulation.paper_cases.growth_figures); progress on stderr. With ``--out`` the
 state is saved after every simulation; ``--resume`` continues from it, bit for bit. Ctrl-C stops after
-the current simulation, saves, and exits 130.
+the current simulation, saves, and exits 130. The --out file is an EvolutionResult file
+(``EvolutionResult.load``; docs/results.md) that also holds the run's state.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def run(args) -> dict:
         print(f"corrcore: warning: contact was lost in {len(lost)} of {len(result.summaries)} simulations "
               f"(at most {100 * max(worst['contact_loss_fraction']):.1f} % of the samples, largest gap "
               f"{max(worst['largest_gap_m']) * 1e6:.1f} um)", file=sys.stderr)
-    out = result.to_dict(0)
+    out = result.cli_dict(0)
     out["growth"] = growth_figures(result.x, result.profile_initial[0], result.profile_final[0], args.wavelength_m)
     return out
 

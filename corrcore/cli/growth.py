@@ -87,7 +87,7 @@ def run(args) -> dict:
                          f"is above the wheelset's modal truncation {f_top:g} Hz: shorten the speed range, "
                          "lengthen the wavelengths or build the model with a higher --fmax")
     result = growth_map(speeds / 3.6, lams, params, track, bays=bays, wheelset_model=model, sidebands=sidebands)
-    return result.to_dict()
+    return result.cli_dict()
 
 
 def format_text(result) -> str:

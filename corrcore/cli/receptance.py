@@ -1,4 +1,8 @@
-"""``corrcore receptance``: Hzz and Hxz at the contact point (paper eq. 42, Figs. 3, 4)."""
+"""``corrcore receptance``: Hzz and Hxz at the contact point (paper eq. 42, Figs. 3, 4).
+
+``--json`` prints ``{"frequency_hz", "speed_rad_s", "Hzz_abs", "Hzz_phase_deg", "Hxz_abs", "Hxz_phase_deg"}``
+(m/N and degrees; ReceptanceResult.cli_dict).
+"""
 
 from __future__ import annotations
 
@@ -45,11 +49,12 @@ def run(args) -> dict:
     spin = spin_from_kmh(model, args.speed_kmh) if args.speed_kmh is not None else args.speed_rad_s
     res = receptance(model, spin, freqs, ("zz", "xz"), damping_ratio=zeta,
                      stress_stiffening=not args.paper_form)
-    return res.to_dict()
+    return res.cli_dict()
 
 
 def format_text(result) -> str:
-    lines = [f"{'f (Hz)':>9}  {'|Hzz| (m/N)':>12}  {'|Hxz| (m/N)':>12}"]
-    for f, a, b in zip(result["frequency_hz"], result["Hzz_abs"], result["Hxz_abs"]):
-        lines.append(f"{f:9.2f}  {a:12.4e}  {b:12.4e}")
+    lines = [f"{'f (Hz)':>9}  {'|Hzz| (m/N)':>12}  {'arg Hzz (deg)':>13}  {'|Hxz| (m/N)':>12}  {'arg Hxz (deg)':>13}"]
+    for f, a, pa, b, pb in zip(result["frequency_hz"], result["Hzz_abs"], result["Hzz_phase_deg"],
+                               result["Hxz_abs"], result["Hxz_phase_deg"]):
+        lines.append(f"{f:9.2f}  {a:12.4e}  {pa:13.2f}  {b:12.4e}  {pb:13.2f}")
     return "\n".join(lines)

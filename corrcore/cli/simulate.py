@@ -24,7 +24,7 @@ def run(args) -> dict:
     if args.out:
         result.save(args.out)
     warn_contact_loss(result.summary())
-    out = result.to_dict(0)
+    out = result.cli_dict(0)
     out.update(result.contact_loss(0))
     return out
 

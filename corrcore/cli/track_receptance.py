@@ -52,7 +52,7 @@ def run(args) -> dict:
     model = build_track(params)
     res = track_receptance(model, freqs, position=args.position, direction=args.direction,
                            track="ring" if ring else "infinite")
-    d = res.to_dict()
+    d = res.cli_dict()
     out = {"frequency_hz": d["frequency_hz"], "H_abs": d["H_abs"], "H_phase_deg": d["H_phase_deg"],
            "position": args.position, "direction": args.direction, "track": d["track"],
            "n_bays": params.n_bays if ring else None, "flexible_sleepers": params.sleeper.flexible, "unit": "m/N"}

@@ -55,6 +55,7 @@ from corrcore.contact import _kernels as K
 from corrcore.contact.creep_coefficients import kalker_coefficients
 from corrcore.contact.hertz import HertzContact
 from corrcore.errors import InputError, check_range, check_work
+from corrcore.results import Result
 
 DEFAULT_GRID = (48, 16)
 """Default (nx, ny): elements per strip, strips. Tangential force within 1 % of the converged
@@ -80,13 +81,14 @@ MAX_SPEED = 1000.0
 
 
 @dataclass(frozen=True)
-class FastsimResult:
+class FastsimResult(Result):
     """FASTSIM solution. Scalars in N, N m; fields (ny, nx) at element centres, SI.
 
     x, y: element centres relative to the patch centre, m; area: element areas, m^2;
     px, py: tangential traction on the wheel, Pa; pz: Hertz normal pressure, Pa;
     sx, sy: local slip of wheel on rail per unit rolling distance (dimensionless);
     speed: rolling speed V, m/s, so that the local slip velocity is V |s| (m/s).
+    to_dict / save / load: :class:`corrcore.results.Result`; :meth:`summary`: the named scalars.
     """
 
     fx: float
@@ -118,7 +120,9 @@ class FastsimResult:
         tot = self.area.sum()
         return float(self.area[np.hypot(self.sx, self.sy) > 0].sum() / tot) if tot > 0 else 0.0
 
-    def to_dict(self, fields: bool = False) -> dict:
+    def summary(self, fields: bool = False) -> dict:
+        """The forces (N, N m), patch (m), friction and speed (m/s) by name; with ``fields`` the element
+        fields as nested lists too."""
         out = {"Fx_N": self.fx, "Fy_N": self.fy, "Mz_Nm": self.mz, "normal_force_N": self.normal_force,
                "a_m": self.a, "b_m": self.b, "friction": self.friction, "speed_m_s": self.speed}
         if fields:

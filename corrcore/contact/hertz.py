@@ -34,6 +34,7 @@ from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
 from corrcore.errors import InputError, check_range
+from corrcore.results import Result
 
 MAX_NORMAL_FORCE = 1e7
 """Largest normal load of one contact, N (a 10 t axle load is 5e4 N per wheel; 1e7 N is 200 times
@@ -184,8 +185,10 @@ def hertz_law(geometry: ContactGeometry = ContactGeometry(),
 
 
 @dataclass(frozen=True)
-class HertzContact:
-    """Hertz solution for one load: semi-axes a (along x), b (along y), m; approach, m; p0, Pa."""
+class HertzContact(Result):
+    """Hertz solution for one load (N): semi-axes a (along x), b (along y), m; approach, m; p0, Pa; the
+    law it came from. to_dict / save / load: :class:`corrcore.results.Result`; :meth:`summary`: the
+    named scalars."""
 
     normal_force: float
     a: float
@@ -201,7 +204,8 @@ class HertzContact:
         r = 1.0 - (np.asarray(x) / self.a) ** 2 - (np.asarray(y) / self.b) ** 2
         return self.p0 * np.sqrt(np.maximum(r, 0.0))
 
-    def to_dict(self) -> dict:
+    def summary(self) -> dict:
+        """Load (N), semi-axes (m), approach (m) and peak pressure (Pa) by name."""
         return {"normal_force_N": self.normal_force, "a_m": self.a, "b_m": self.b,
                 "approach_m": self.approach, "p0_Pa": self.p0}
 

@@ -1,27 +1,24 @@
-"""The growth map: a frozen dataclass of SI arrays, JSON / npz (no pickle) in and out."""
+"""The growth map: a frozen dataclass of SI arrays; to_dict / save / load from :class:`corrcore.results.Result`."""
 
 from __future__ import annotations
 
 import dataclasses
-import json
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from corrcore.errors import InputError
+from corrcore.results import Result
 
 REAL_FIELDS = ("speed_m_s", "wavelength_m", "frequency_hz", "wear_amplitude_per_passage", "wear_phase_deg",
                "growth_rate_per_passage", "peak_wear_amplitude_per_passage", "peak_wear_phase_deg",
                "peak_growth_rate_per_passage", "steady_state")
-COMPLEX_FIELDS = ("forces", "creepages")
 FORCE_NAMES = ("N", "Fx", "Fy")
 CREEPAGE_NAMES = ("xi", "eta", "phi")
 STEADY_NAMES = ("normal_force_N", "xi", "eta", "phi_1_per_m")
 
 
 @dataclass(frozen=True)
-class GrowthResult:
+class GrowthResult(Result):
     """Linear corrugation growth over speed x wavelength (SI; arrays (n_speed, n_wavelength)).
 
     For a roughness z = A sin(k x) on both rails the 1x wear per passage is w1 = W sin(k x + phi):
@@ -34,7 +31,8 @@ class GrowthResult:
     N per m of roughness and creepages (..., 3) = (xi, eta, phi) per m (phi in 1/m per m) are complex
     amplitudes of the rail-0 contact at the roughness frequency (w(x) = Im(c exp(i k x)) for
     z = Im(A exp(i k x))); steady_state (n_speed, 4) = (N, xi, eta, phi) of the operating point.
-    info: the model (track, bays, sidebands, wheelset model, parameters) and the convergence data."""
+    info: the model (track, bays, sidebands, wheelset model, parameters) and the convergence data.
+    to_dict / save (.npz, complex kept) / load: :class:`corrcore.results.Result`; cli_dict: the CLI answer."""
 
     speed_m_s: np.ndarray
     wavelength_m: np.ndarray
@@ -64,8 +62,9 @@ class GrowthResult:
         return cls(v, lam, v[:, None] / lam[None, :] + 0.0, a, p, g, pa, pp, pg,
                    np.asarray(forces, complex), np.asarray(creepages, complex), np.asarray(steady, float), dict(info))
 
-    def to_dict(self) -> dict:
-        """JSON-ready: the CLI answer. Arrays as nested lists, complex as {'abs', 'phase_deg'}."""
+    def cli_dict(self) -> dict:
+        """The answer of ``corrcore growth --json``: arrays as nested lists, complex as {'abs', 'phase_deg'},
+        speeds also in km/h, the info's entries at the top level."""
         out = {"speed_kmh": (self.speed_m_s * 3.6).tolist(), "speed_m_s": self.speed_m_s.tolist(),
                "wavelength_m": self.wavelength_m.tolist(), "frequency_hz": self.frequency_hz.tolist()}
         for name in REAL_FIELDS[3:9]:
@@ -77,23 +76,6 @@ class GrowthResult:
         out["steady_state"] = {lab: self.steady_state[:, i].tolist() for i, lab in enumerate(STEADY_NAMES)}
         out.update(self.info)
         return out
-
-    def save(self, path) -> None:
-        """Write an .npz (arrays, complex kept) with the info as JSON text; read with :meth:`load`."""
-        arrays = {name: getattr(self, name) for name in REAL_FIELDS + COMPLEX_FIELDS}
-        with open(path, "wb") as fh:
-            np.savez_compressed(fh, info=np.array(json.dumps(self.info, allow_nan=False)), **arrays)
-
-    @classmethod
-    def load(cls, path) -> GrowthResult:
-        """Read a file written by :meth:`save` (allow_pickle=False)."""
-        try:
-            with np.load(path, allow_pickle=False) as d:
-                kw = {name: np.array(d[name]) for name in REAL_FIELDS + COMPLEX_FIELDS}
-                info = json.loads(str(d["info"]))
-        except (OSError, ValueError, KeyError) as exc:
-            raise InputError(f"{os.fspath(path)!r} is not a growth map written by GrowthResult.save ({exc})") from None
-        return cls(**kw, info=info)
 
     def replace(self, **changes) -> GrowthResult:
         return dataclasses.replace(self, **changes)

@@ -14,6 +14,7 @@ a threading.Event-like object with ``is_set()``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import sys
@@ -23,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corrcore.errors import InputError, check_range
+from corrcore.results import Result
 from corrcore.simulation.arrays import RunState
 from corrcore.simulation.integrator import build, check_work, lead_in_cycles
 from corrcore.simulation.parameters import SimulationParameters
@@ -31,9 +33,13 @@ from corrcore.simulation.wear_passage import record_passage
 
 
 @dataclass
-class EvolutionResult:
-    """Railhead profiles of both rails: x (n,), initial (2, n), final (2, n), after each simulation
-    ``history`` (k, 2, n) if kept; passages = simulations done x factor; per-simulation summaries."""
+class EvolutionResult(Result):
+    """Railhead profiles of both rails (m): x (n,), initial (2, n), final (2, n), after each simulation
+    ``history`` (k, 2, n) if kept; passages = simulations done x factor; per-simulation summaries;
+    elapsed_s (s). ``state``: in a checkpoint of :func:`evolve` (its ``save_path``), the stepper's state
+    at the end of the last finished simulation (the arrays of :data:`STATE_FIELDS` and ``step_index``),
+    from which ``resume=True`` continues bit for bit; None otherwise.
+    to_dict / save / load: :class:`corrcore.results.Result`; cli_dict: the CLI answer."""
 
     params: SimulationParameters
     x: np.ndarray
@@ -45,21 +51,17 @@ class EvolutionResult:
     summaries: list = field(default_factory=list)
     cancelled: bool = False
     elapsed_s: float = 0.0
+    state: dict | None = None
 
     @property
     def passages(self) -> float:
         return self.simulations_done * self.factor
 
-    def to_dict(self, rail: int = 0) -> dict:
-        """The CLI answer for ``rail`` (0: the wheel at y = +0.75 m)."""
+    def cli_dict(self, rail: int = 0) -> dict:
+        """The answer of ``corrcore evolve --json`` for ``rail`` (0: the wheel at y = +0.75 m): x and the
+        initial and final profiles (m), and the passages."""
         return {"x_m": self.x.tolist(), "profile_initial_m": self.profile_initial[rail].tolist(),
                 "profile_final_m": self.profile_final[rail].tolist(), "passages": self.passages}
-
-    def save(self, path) -> None:
-        np.savez_compressed(path, x=self.x, profile_initial=self.profile_initial, profile_final=self.profile_final,
-                            history=self.history, simulations_done=self.simulations_done, factor=self.factor,
-                            passages=self.passages, cancelled=self.cancelled,
-                            params=json.dumps(self.params.to_dict()), summaries=json.dumps(self.summaries))
 
 
 def terminal_progress(stream=None, width: int = 30):
@@ -88,26 +90,27 @@ def _params_json(params: SimulationParameters) -> str:
     return json.dumps(params.to_dict(), sort_keys=True)
 
 
-def load_checkpoint(path, params: SimulationParameters, profile: RailProfile, factor: float) -> dict:
-    """The state saved by :func:`evolve` in ``path`` (npz, no pickle), after checking that it was
-    made with the same parameters, initial profile and factor (InputError otherwise)."""
+def load_checkpoint(path, params: SimulationParameters, profile: RailProfile, factor: float) -> EvolutionResult:
+    """The checkpoint written by :func:`evolve` in ``path`` (an EvolutionResult file with its ``state``;
+    no pickle), after checking that it was made with the same parameters, initial profile and factor
+    (InputError otherwise)."""
+    where = os.fspath(path)
     try:
-        with np.load(path, allow_pickle=False) as d:
-            data = {k: d[k] for k in d.files}
-    except (OSError, ValueError) as exc:
-        raise InputError(f"--out = {os.fspath(path)!r} is not a checkpoint of corrcore evolve ({exc})") from None
-    if any(f"state_{name}" not in data for name in STATE_FIELDS):
-        raise InputError(f"--out = {os.fspath(path)!r} holds no resumable state (written by an older run or "
-                         "not by corrcore evolve)")
-    if str(data["params"]) != _params_json(params):
-        raise InputError(f"--resume: the parameters differ from those of {os.fspath(path)!r}; rerun with the "
+        saved = EvolutionResult.load(path)
+    except InputError as exc:
+        raise InputError(f"--out = {where!r} is not a checkpoint of corrcore evolve ({exc})") from None
+    if saved.state is None or any(name not in saved.state for name in STATE_FIELDS + ("step_index",)):
+        raise InputError(f"--out = {where!r} holds no resumable state (a result saved without the run's state, "
+                         "not a checkpoint of corrcore evolve)")
+    if _params_json(saved.params) != _params_json(params):
+        raise InputError(f"--resume: the parameters differ from those of {where!r}; rerun with the "
                          "same inputs or choose another --out")
-    if float(data["factor"]) != float(factor):
-        raise InputError(f"--resume: --factor = {factor:g} differs from the checkpoint's {float(data['factor']):g}")
-    if data["profile_initial"].shape != profile.height.shape or \
-            not np.array_equal(data["profile_initial"], profile.height):
+    if float(saved.factor) != float(factor):
+        raise InputError(f"--resume: --factor = {factor:g} differs from the checkpoint's {float(saved.factor):g}")
+    if saved.profile_initial.shape != profile.height.shape or \
+            not np.array_equal(saved.profile_initial, profile.height):
         raise InputError("--resume: the initial roughness differs from the checkpoint's")
-    return data
+    return saved
 
 
 def evolve(params: SimulationParameters, profile: RailProfile, simulations: int, factor: float,
@@ -129,13 +132,12 @@ def evolve(params: SimulationParameters, profile: RailProfile, simulations: int,
     done = 0
     if resume and save_path is not None and os.path.exists(save_path):
         saved = load_checkpoint(save_path, params, profile, factor)
-        done = int(saved["simulations_done"])
-        prof = RailProfile(prof.length, saved["profile_final"])
+        done = int(saved.simulations_done)
+        prof = RailProfile(prof.length, saved.profile_final)
         st.set_profile(prof)
-        st.set_state(**{name: saved[f"state_{name}"] for name in STATE_FIELDS},
-                     step_index=int(saved["state_step_index"]))
-        summaries = json.loads(str(saved["summaries"]))
-        history = list(saved["history"]) if keep_history and saved["history"].shape[0] == done else []
+        st.set_state(**{name: saved.state[name] for name in STATE_FIELDS}, step_index=int(saved.state["step_index"]))
+        summaries = list(saved.summaries)
+        history = list(saved.history) if keep_history and saved.history.shape[0] == done else []
     else:
         n_lead = int(round(lead_in_cycles(params, st.profile, st.system.length) * st.steps_per_passage))
         if n_lead:
@@ -195,18 +197,16 @@ def _result(params, prof, profile, done, factor, summaries, t0) -> EvolutionResu
 
 
 def _checkpoint(result: EvolutionResult, stepper, path, history) -> None:
-    """Write the result and the stepper state to ``path`` atomically (a temporary file in the same
-    folder, then a rename; the temporary file never outlives a failure)."""
+    """Write the result with the stepper state (``EvolutionResult.state``) to ``path`` atomically: a
+    temporary file in the same folder, then a rename; the temporary file never outlives a failure.
+    Uncompressed, as the history grows with every simulation."""
     path = os.fspath(path)
     tmp = path + ".tmp.npz"
-    state = {f"state_{name}": value for name, value in stepper.state._asdict().items()}
-    state["state_u_ref"] = stepper.u_ref
+    state = dict(stepper.state._asdict(), u_ref=stepper.u_ref, step_index=int(stepper.step_index))
+    full = dataclasses.replace(result, state=state,
+                               history=history if history is not None else np.zeros((0,) + result.profile_final.shape))
     try:
-        np.savez(tmp, x=result.x, profile_initial=result.profile_initial, profile_final=result.profile_final,
-                 history=history if history is not None else np.zeros((0,) + result.profile_final.shape),
-                 simulations_done=result.simulations_done, factor=result.factor, passages=result.passages,
-                 cancelled=result.cancelled, params=_params_json(result.params),
-                 summaries=json.dumps(result.summaries), state_step_index=stepper.step_index, **state)
+        full.save(tmp, compress=False)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

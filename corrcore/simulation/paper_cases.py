@@ -20,8 +20,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from corrcore.results import Result
 from corrcore.simulation.parameters import SimulationParameters
 from corrcore.simulation.roughness import sinusoid, sleeper_spacing
+from corrcore.simulation.wear_passage import SimulationResult
 from corrcore.units import KMH
 
 CASES = {
@@ -110,20 +112,22 @@ def crest_trough_wear(result, wavelength, rail=0):
 
 
 @dataclass
-class PaperReproduction:
-    results: dict
+class PaperReproduction(Result):
+    """What :func:`reproduce` ran: the SimulationResult of every case and model ("simulation_1/rotating",
+    ...), the ratios against the paper's statements, the evolution figures (:func:`growth_figures`)
+    and the wall times (s). to_dict / save / load: :class:`corrcore.results.Result` (every simulation
+    in full); :meth:`report`: the JSON report of ``python -m corrcore.simulation.paper_cases``."""
+
+    results: dict[str, SimulationResult]
     ratios: dict
     evolution: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
+    def report(self) -> dict:
+        """Ratios, the paper's statements, evolution figures, timings (s) and each run's summary."""
         return {"ratios": self.ratios, "paper": PAPER_STATEMENTS, "evolution": self.evolution,
                 "timings_s": self.timings,
                 "summaries": {k: v.summary() for k, v in self.results.items()}}
-
-    def save(self, path) -> None:
-        with open(path, "w", encoding="utf-8") as fh:
-            json.dump(self.to_dict(), fh, indent=2)
 
 
 def reproduce(evolution_simulations: int = 0, factor: float = 1000.0, progress=None, models=("rotating", "rigid"),
@@ -187,15 +191,16 @@ def main(argv=None) -> int:
     import argparse
     ap = argparse.ArgumentParser(description="Reproduce the paper's simulations 1 and 2")
     ap.add_argument("--evolution", type=int, default=0, help="evolution simulations (x 1000 passages)")
-    ap.add_argument("--out", help="write the report as JSON")
+    ap.add_argument("--out", help="write the report (with every run's summary) as JSON")
     args = ap.parse_args(argv)
     from corrcore.simulation.evolution import terminal_progress
     rep = reproduce(args.evolution, progress=terminal_progress() if args.evolution else None)
-    d = rep.to_dict()
+    d = rep.report()
+    if args.out:
+        with open(args.out, "w", encoding="utf-8") as fh:
+            json.dump(d, fh, indent=2)
     d.pop("summaries")
     print(json.dumps(d, indent=2))
-    if args.out:
-        rep.save(args.out)
     return 0
 
 

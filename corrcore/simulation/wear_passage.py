@@ -14,11 +14,11 @@ Forces are in the contact frame, on the wheel from the rail: longitudinal Fx (al
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from corrcore.results import Result
 from corrcore.simulation import _kernels as KN
 from corrcore.simulation.arrays import WearMesh
 from corrcore.simulation.integrator import Stepper, build, check_work, lead_in_cycles
@@ -26,11 +26,12 @@ from corrcore.simulation.parameters import SimulationParameters
 
 
 @dataclass
-class SimulationResult:
+class SimulationResult(Result):
     """A recorded passage. Arrays (SI): t (n,), x (n,) contact position on the ring, m;
     contact record (n, 2, N_REC) with columns REC_* of corrcore.simulation._kernels;
     wear_depth (2, nx, ny) m on the mesh wear_x (nx), wear_y (ny); profile_height (2, nx) the railhead
-    height the passage ran on."""
+    height the passage ran on; length (m) of the ring; info: dt (s), steps, worn volumes (m^3).
+    to_dict / save (.npz) / load: :class:`corrcore.results.Result`; cli_dict: the CLI answer."""
 
     params: SimulationParameters
     t: np.ndarray
@@ -69,8 +70,9 @@ class SimulationResult:
              "lateral": self.lateral_force}[quantity](wheel)
         return float(0.5 * (y.max() - y.min()))
 
-    def to_dict(self, wheel: int = 0) -> dict:
-        """The CLI answer: forces of the wheel on rail ``wheel`` and the wear depth along that rail."""
+    def cli_dict(self, wheel: int = 0) -> dict:
+        """The answer of ``corrcore simulate --json``: x (m), the forces (N) of the wheel on rail ``wheel``
+        at every recorded step and the wear depth (m) along that rail (the lossless form: to_dict)."""
         return {"x_m": self.x.tolist(), "force_longitudinal_N": self.longitudinal_force(wheel).tolist(),
                 "force_lateral_N": self.lateral_force(wheel).tolist(),
                 "force_vertical_N": self.normal_force(wheel).tolist(),
@@ -96,25 +98,6 @@ class SimulationResult:
                                 "wear_mean_m": float(self.wear_along(w).mean()),
                                 **self.contact_loss(w)}
         return out
-
-    @classmethod
-    def load(cls, path) -> SimulationResult:
-        """Read a file written by :meth:`save`."""
-        from corrcore.simulation.parameters import PrimarySuspension
-        with np.load(path, allow_pickle=False) as d:
-            pd = json.loads(str(d["params"]))
-            pd["suspension"] = PrimarySuspension(**pd["suspension"])
-            if pd.get("fastsim_grid") is not None:
-                pd["fastsim_grid"] = tuple(pd["fastsim_grid"])
-            return cls(SimulationParameters(**pd), d["t"], d["x"], d["record"], d["wear_x"], d["wear_y"],
-                       d["wear_depth"], d["profile_height"], float(d["length"]), json.loads(str(d["info"])))
-
-    def save(self, path) -> None:
-        """Write an .npz with every array and the parameters as JSON."""
-        np.savez_compressed(path, t=self.t, x=self.x, record=self.record, wear_x=self.wear_x, wear_y=self.wear_y,
-                            wear_depth=self.wear_depth, profile_height=self.profile_height,
-                            length=self.length, params=json.dumps(self.params.to_dict()),
-                            info=json.dumps(self.info))
 
 
 def record_passage(stepper: Stepper, passages: int = 1, record_every: int = 1) -> SimulationResult:

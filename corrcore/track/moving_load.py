@@ -17,7 +17,6 @@ average-acceleration rule; :func:`run_moving_load` drives it with a constant mov
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -25,6 +24,7 @@ import numpy as np
 import scipy.linalg
 
 from corrcore.errors import InputError, check_range
+from corrcore.results import Result
 from corrcore.track import _kernels
 from corrcore.track.model import TrackModel, _check_rail
 from corrcore.track.rail import RailheadModes
@@ -97,12 +97,13 @@ class NewmarkStepper:
 
 
 @dataclass
-class MovingLoadResult:
+class MovingLoadResult(Result):
     """Constant force moving along a railhead: time histories under the load.
 
     t (s), x (m, position of the load), u, v (nt, 2): railhead (u_y, u_z) displacement (m; includes
     the static residual of the truncated rail modes) and velocity (m/s) under the load;
-    energy (J) stored, work (J) of the force (discrete and continuous forms).
+    energy (J) stored, work (J) of the force (discrete and continuous forms); speed (m/s), force
+    (F_y, F_z) (N). to_dict / save / load: :class:`corrcore.results.Result`.
     """
 
     t: np.ndarray
@@ -116,16 +117,13 @@ class MovingLoadResult:
     force: tuple
     description: dict = dataclasses.field(default_factory=dict)
 
-    def to_dict(self) -> dict:
+    def cli_dict(self) -> dict:
+        """Time histories as named lists (s, m, m/s, J, N) and the description's entries."""
         return {"t_s": self.t.tolist(), "x_m": self.x.tolist(), "u_lateral_m": self.u[:, 0].tolist(),
                 "u_vertical_m": self.u[:, 1].tolist(), "v_lateral_m_s": self.v[:, 0].tolist(),
                 "v_vertical_m_s": self.v[:, 1].tolist(), "energy_J": self.energy.tolist(),
                 "work_J": self.work.tolist(), "speed_m_s": self.speed, "force_N": list(self.force),
                 **self.description}
-
-    def save(self, path) -> None:
-        with open(path, "w", encoding="utf-8") as fh:
-            json.dump(self.to_dict(), fh)
 
     def spectrum(self, component: int = 1, t_from: float = 0.0):
         """(frequency_hz, amplitude) of the displacement under the load after ``t_from`` (mean removed)."""

@@ -26,12 +26,12 @@ the limit N -> infinity of the ring.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from corrcore.errors import InputError, check_range
+from corrcore.results import Result
 from corrcore.track import _kernels
 from corrcore.track.model import TrackModel, _check_rail
 from corrcore.track.rail import foot_coefficients, head_coefficients
@@ -42,22 +42,24 @@ _F_DIRECT = 0.5      # Hz; below it the assembled system is solved directly (see
 
 
 @dataclass
-class TrackReceptance:
-    """Result of :func:`track_receptance`: complex H (m/N) at frequency_hz, and the points used."""
+class TrackReceptance(Result):
+    """Result of :func:`track_receptance`: complex H (m/N) at frequency_hz (Hz), and the points used.
+
+    description: the points, directions and track (JSON-ready values); n_phase: the Bloch phases used
+    per frequency (infinite track) or None (ring). to_dict / save / load: :class:`corrcore.results.Result`.
+    """
 
     frequency_hz: np.ndarray
     H: np.ndarray
     description: dict = field(default_factory=dict)
     n_phase: np.ndarray | None = None      # infinite track: Bloch phases used per frequency
 
-    def to_dict(self) -> dict:
+    def cli_dict(self) -> dict:
+        """``frequency_hz`` (Hz), ``H_abs`` (m/N), ``H_phase_deg`` (degrees), the description's entries
+        and, for the infinite track, ``n_phase``."""
         extra = {} if self.n_phase is None else {"n_phase": self.n_phase.tolist()}
         return {"frequency_hz": self.frequency_hz.tolist(), "H_abs": np.abs(self.H).tolist(),
                 "H_phase_deg": np.degrees(np.angle(self.H)).tolist(), **self.description, **extra}
-
-    def save(self, path) -> None:
-        with open(path, "w", encoding="utf-8") as fh:
-            json.dump(self.to_dict(), fh)
 
     def peaks(self, f_min: float = 0.0, f_max: float = np.inf) -> np.ndarray:
         """Frequencies (Hz) of the local maxima of |H| in [f_min, f_max], refined by a parabola in

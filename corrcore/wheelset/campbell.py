@@ -15,6 +15,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from corrcore.errors import InputError, check_range
+from corrcore.results import Result
 from corrcore.units import KMH
 from corrcore.wheelset.model import MAX_RIM_SPEED, ModalSystem, RotatingModel, max_spin
 from corrcore.wheelset.spectrum import block_kind, block_roots
@@ -27,8 +28,14 @@ CHUNK_SPEEDS = 512
 """Speeds whose eigenproblems are solved in one batch (bounds memory)."""
 
 
+UNSTABLE_GROWTH_RATE = 1e-3
+"""Growth rate -Im omega (1/s) above which a branch is reported unstable: an e-folding time under
+1000 s. The eigen-solver leaves up to about 2e-5 1/s on the rigid-body roots of a stable system; the
+false tilt instability of eq. 39 as printed (docs/theory.md section 3) is tens of 1/s at 250 km/h."""
+
+
 @dataclass(frozen=True)
-class Branch:
+class Branch(Result):
     """One line of the Campbell diagram.
 
     frequency_hz: fixed-frame frequency |Re omega| / 2 pi at every speed, Hz. growth_rate: -Im omega
@@ -48,14 +55,21 @@ class Branch:
     def label(self) -> str:
         return self.name if self.direction == "single" else f"{self.name} ({self.direction})"
 
-    def to_dict(self) -> dict:
+    @property
+    def unstable(self) -> np.ndarray:
+        """(n_speeds,) bool: growth_rate above :data:`UNSTABLE_GROWTH_RATE`."""
+        return self.growth_rate > UNSTABLE_GROWTH_RATE
+
+    def cli_dict(self) -> dict:
+        """The branch in ``corrcore campbell --json``: label, mode, harmonic, direction, rigid,
+        frequency_hz (Hz) and growth_rate_1_per_s (-Im omega where positive, 1/s) at every speed."""
         return {"name": self.label, "mode": self.name, "harmonic": self.harmonic,
                 "direction": self.direction, "rigid": self.rigid,
-                "frequency_hz": self.frequency_hz.tolist()}
+                "frequency_hz": self.frequency_hz.tolist(), "growth_rate_1_per_s": self.growth_rate.tolist()}
 
 
 @dataclass(frozen=True)
-class Crossing:
+class Crossing(Result):
     """Two branches crossing: speed (rad/s and km/h), frequency (Hz) and the branch labels."""
 
     speed_rad_s: float
@@ -63,14 +77,18 @@ class Crossing:
     frequency_hz: float
     branches: tuple[str, str]
 
-    def to_dict(self) -> dict:
+    def cli_dict(self) -> dict:
         return {"speed_kmh": self.speed_kmh, "speed_rad_s": self.speed_rad_s,
                 "frequency_hz": self.frequency_hz, "branches": list(self.branches)}
 
 
 @dataclass(frozen=True)
-class CampbellResult:
-    """Campbell diagram: speeds (rad/s), rolling radius (m), branches and their crossings."""
+class CampbellResult(Result):
+    """Campbell diagram: speeds (rad/s), rolling radius (m), branches and their crossings.
+
+    stress_stiffening False is eq. 39 as printed (``--paper-form``), whose spinning rigid tilt is
+    unstable: see :meth:`instabilities`. to_dict / save / load: :class:`corrcore.results.Result`.
+    """
 
     speed_rad_s: np.ndarray
     rolling_radius: float
@@ -88,16 +106,27 @@ class CampbellResult:
                 return b
         raise KeyError(label)
 
-    def save(self, path) -> None:
-        """Write :meth:`to_dict` as JSON (SI units, speeds also in km/h)."""
-        import json
-        import pathlib
-        pathlib.Path(path).write_text(json.dumps(self.to_dict()))
+    def instabilities(self) -> list[dict]:
+        """The unstable branches (growth rate above :data:`UNSTABLE_GROWTH_RATE`): label, the first
+        unstable speed (km/h), the largest growth rate (1/s), the speed (km/h) and frequency (Hz) there."""
+        out = []
+        v = self.speed_kmh
+        for b in self.branches:
+            bad = b.unstable
+            if bad.any():
+                k = int(np.argmax(b.growth_rate))
+                out.append({"branch": b.label, "from_speed_kmh": float(v[np.argmax(bad)]),
+                            "max_growth_rate_1_per_s": float(b.growth_rate[k]), "at_speed_kmh": float(v[k]),
+                            "frequency_hz": float(b.frequency_hz[k])})
+        return out
 
-    def to_dict(self) -> dict:
+    def cli_dict(self) -> dict:
+        """The answer of ``corrcore campbell --json``: speeds (km/h, rad/s), branches (Branch.cli_dict),
+        crossings, whether stress stiffening is on, and the unstable branches (:meth:`instabilities`)."""
         return {"speed_kmh": self.speed_kmh.tolist(), "speed_rad_s": self.speed_rad_s.tolist(),
-                "branches": [b.to_dict() for b in self.branches],
-                "crossings": [c.to_dict() for c in self.crossings]}
+                "stress_stiffening": self.stress_stiffening,
+                "branches": [b.cli_dict() for b in self.branches],
+                "crossings": [c.cli_dict() for c in self.crossings], "unstable": self.instabilities()}
 
 
 def _chunks(spins: np.ndarray, size: int = CHUNK_SPEEDS):

@@ -22,6 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from corrcore.errors import InputError
+from corrcore.results import Result
 from corrcore.wheelset.assembly import HarmonicFE, axis_transformation
 
 MAX_HARMONIC = 100
@@ -36,12 +37,13 @@ FAMILY_COMPONENTS = {"axial": (0, 2), "torsion": (1,), "c": (0, 1, 2)}
 
 
 @dataclass(frozen=True)
-class HarmonicModes:
+class HarmonicModes(Result):
     """Modes of one harmonic and family.
 
     harmonic: n. family: "axial", "torsion" or "c". omega: natural frequencies, rad/s (rigid: 0).
     shapes: (3 n_nodes, m) meridional shapes, node-major (U_r, U_phi, U_y), mass-normalised.
     rigid: (m,) bool. names: (m,) mode names (see :mod:`corrcore.wheelset.naming`).
+    to_dict / save / load: :class:`corrcore.results.Result`.
     """
 
     harmonic: int

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from corrcore.errors import InputError
+from corrcore.results import Result
 from corrcore.units import KMH
 from corrcore.wheelset.model import DEFAULT_DAMPING_RATIO, MAX_RIM_SPEED, ModalSystem, RotatingModel, max_spin
 from corrcore.wheelset.spectrum import block_kind
@@ -34,23 +35,25 @@ CHUNK_FREQUENCIES = 2048
 
 
 @dataclass(frozen=True)
-class ReceptanceResult:
-    """Complex receptances H[name] (m/N) at ``frequency_hz`` for spin speed ``spin`` (rad/s)."""
+class ReceptanceResult(Result):
+    """Complex receptances H[name] (m/N) at ``frequency_hz`` (Hz) for spin speed ``spin`` (rad/s).
+
+    H maps "Hab" (a: response direction, b: force direction, in x, y, z) to a complex array (n_freq,).
+    :meth:`to_dict`, :meth:`save` and :meth:`load` come from :class:`corrcore.results.Result` (lossless,
+    the complex values kept); :meth:`cli_dict` is the answer of ``corrcore receptance --json``.
+    """
 
     frequency_hz: np.ndarray
     spin: float
     H: dict
 
-    def save(self, path) -> None:
-        """Write :meth:`to_dict` as JSON (SI units, speeds also in km/h)."""
-        import json
-        import pathlib
-        pathlib.Path(path).write_text(json.dumps(self.to_dict()))
-
-    def to_dict(self) -> dict:
+    def cli_dict(self) -> dict:
+        """``frequency_hz`` (Hz), ``speed_rad_s``, and for every receptance ``Hab_abs`` (m/N) and
+        ``Hab_phase_deg`` (degrees, the response's phase lead on the force, in (-180, 180])."""
         out = {"frequency_hz": self.frequency_hz.tolist(), "speed_rad_s": self.spin}
         for name, h in self.H.items():
             out[f"{name}_abs"] = np.abs(h).tolist()
+            out[f"{name}_phase_deg"] = np.degrees(np.angle(h)).tolist()
         return out
 
 
