@@ -19,15 +19,14 @@ _COLD = textwrap.dedent("""
     import time
     t0 = time.perf_counter()
     from corrcore.contact import WheelRailContact, RailWearMesh
-    from corrcore.contact._kernels import contact_step, archard_deposit
+    from corrcore.contact._kernels import RailMesh, contact_step, archard_deposit
     import numpy as np
     m = WheelRailContact(); c = m.constants(); f = m.allocate()
     t1 = time.perf_counter()
     contact_step(m.law.penetration(1e5), 1e-3, 5e-4, 0.1, c, *f)
     t2 = time.perf_counter()
     mesh = RailWearMesh(np.arange(6600) * 1e-3, np.linspace(-0.02, 0.02, 41), periodic_length=6.6)
-    archard_deposit(mesh.depth, 0.0, 1e-3, -0.02, 1e-3, 6.6, 1.0, 0.0, 0.005, *f[:2], f[2], f[5], f[6], f[7],
-                    40.0, 3.4e-14, 1e-5)
+    archard_deposit(RailMesh(mesh.depth, 0.0, 1e-3, -0.02, 1e-3, 6.6, 3.4e-14), 1.0, 0.0, 0.005, f, 40.0, 1e-5)
     t3 = time.perf_counter()
     print(t1 - t0, t2 - t1, t3 - t2)
 """)
@@ -60,6 +59,10 @@ def _per_call(func, calls: int) -> float:
 def run():
     from corrcore.contact import RailWearMesh, WheelRailContact
     from corrcore.contact._kernels import (
+        Patch,
+        PatchFields,
+        RailMesh,
+        TractionBound,
         archard_deposit,
         contact_step,
         fastsim_kernel,
@@ -76,11 +79,13 @@ def run():
     c = model.law.contact(1e5)
     l1, l2, l3 = flexibilities(c.a, c.b, *model.creep_coefficients, model.material.shear_modulus)
     nx, ny = model.grid
+    patch = Patch(float(c.a), float(c.b), 1e5, l1, l2, l3)
+    bound = TractionBound(0.3, False)
     contact_step(delta, 1e-3, 5e-4, 0.1, consts, *fields)          # warm-up (JIT or cache load)
 
     for label, creep in (("partial slip (1e-3, 5e-4, 0.1)", (1e-3, 5e-4, 0.1)),
                          ("near-linear (1e-5, 0, 0.01)", (1e-5, 0.0, 0.01))):
-        t = _per_call(lambda creep=creep: fastsim_kernel(c.a, c.b, 1e5, *creep, l1, l2, l3, 0.3, False, *fields), 2000)
+        t = _per_call(lambda creep=creep: fastsim_kernel(patch, *creep, bound, fields), 2000)
         yield f"FASTSIM kernel, grid {nx}x{ny}, {label}", t * 1e6, "us/call"
     t = _per_call(lambda: contact_step(delta, 1e-3, 5e-4, 0.1, consts, *fields), 2000)
     yield f"contact_step (Hertz + FASTSIM), grid {nx}x{ny}", t * 1e6, "us/call"
@@ -100,10 +105,10 @@ def run():
 
     mesh = RailWearMesh(np.arange(6600) * 1e-3, np.linspace(-0.02, 0.02, 41), periodic_length=6.6)
     r = model.evaluate(delta, 1e-3, 5e-4, 0.1, speed=40.0)
-    args = (mesh.depth, mesh.x_nodes[0], mesh.hx, mesh.y_nodes[0], mesh.hy, mesh.period)
-    archard_deposit(*args, 1.0, 0.0, r.b, r.x, r.y, r.area, r.pz, r.sx, r.sy, 40.0, 3.4e-14, 1e-5)
-    t = _per_call(lambda: archard_deposit(*args, 1.0, 0.0, r.b, r.x, r.y, r.area, r.pz, r.sx, r.sy,
-                                          40.0, 3.4e-14, 1e-5), 2000)
+    rail = RailMesh(mesh.depth, float(mesh.x_nodes[0]), mesh.hx, float(mesh.y_nodes[0]), mesh.hy, mesh.period, 3.4e-14)
+    patch_fields = PatchFields(r.x, r.y, r.area, r.px, r.py, r.pz, r.sx, r.sy)
+    archard_deposit(rail, 1.0, 0.0, r.b, patch_fields, 40.0, 1e-5)
+    t = _per_call(lambda: archard_deposit(rail, 1.0, 0.0, r.b, patch_fields, 40.0, 1e-5), 2000)
     yield f"wear mapping per step (partial slip, {100 * r.slip_fraction:.0f} % of elements slip, 1 mm mesh)", \
         t * 1e6, "us/call"
 

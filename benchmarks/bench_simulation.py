@@ -88,8 +88,7 @@ def _repeat_fastsim(law, f, m):
 
 @njit(cache=True)
 def _repeat_wear(stepping, contact, railhead, wear, fields, b, m):
-    f = (fields.element_x[0], fields.element_y[0], fields.element_area[0], fields.traction_x[0],
-         fields.traction_y[0], fields.pressure[0], fields.slip_x[0], fields.slip_y[0])
+    f = KN.contact_fields(fields, 0)
     vol = 0.0
     for i in range(m):
         d1, d2 = KN.deposit_wear(0, 0.3 + 1e-4 * i, stepping, contact, railhead, wear, f, b)

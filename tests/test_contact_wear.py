@@ -101,16 +101,15 @@ def test_kernels_are_callable_from_an_njit_time_loop():
     import numba as nb
 
     from corrcore.contact import WheelRailContact
-    from corrcore.contact._kernels import archard_deposit, contact_step
+    from corrcore.contact._kernels import RailMesh, archard_deposit, contact_step
 
     @nb.njit
-    def loop(n_steps, delta, consts, fields, depth, x0, hx, y0, hy, period, speed, dt):
+    def loop(n_steps, delta, consts, fields, mesh, speed, dt):
         x, y, area, px, py, pz, sx, sy = fields
         fx_sum = 0.0
         for k in range(n_steps):
             n, a, b, fx, fy, mz = contact_step(delta, 1e-3, 2e-4, 0.05, consts, x, y, area, px, py, pz, sx, sy)
-            archard_deposit(depth, x0, hx, y0, hy, period, 0.1 + speed * dt * k, 0.0, b,
-                            x, y, area, pz, sx, sy, speed, 3.4e-14, dt)
+            archard_deposit(mesh, 0.1 + speed * dt * k, 0.0, b, fields, speed, dt)
             fx_sum += fx
         return fx_sum
 
@@ -118,8 +117,8 @@ def test_kernels_are_callable_from_an_njit_time_loop():
     delta = model.law.penetration(1e5)
     mesh_a = RailWearMesh(np.arange(600) * 1e-3, np.linspace(-0.01, 0.01, 21), periodic_length=0.6)
     mesh_b = RailWearMesh(np.arange(600) * 1e-3, np.linspace(-0.01, 0.01, 21), periodic_length=0.6)
-    fx_sum = loop(5, delta, model.constants(), model.allocate(), mesh_a.depth, mesh_a.x_nodes[0], mesh_a.hx,
-                  mesh_a.y_nodes[0], mesh_a.hy, mesh_a.period, 40.0, 1e-5)
+    rail = RailMesh(mesh_a.depth, mesh_a.x_nodes[0], mesh_a.hx, mesh_a.y_nodes[0], mesh_a.hy, mesh_a.period, 3.4e-14)
+    fx_sum = loop(5, delta, model.constants(), model.allocate(), rail, 40.0, 1e-5)
     r = model.evaluate(delta, 1e-3, 2e-4, 0.05, speed=40.0)
     for k in range(5):
         mesh_b.add_patch(0.1 + 40.0 * 1e-5 * k, 0.0, r, 1e-5)

@@ -164,14 +164,14 @@ def test_creep_solve_converges_at_an_impact():
         F = solved(fx, fy, xi, eta)
         return abs(F[0] - fx) + abs(F[1] - fy)
     a, b, fx, fy, mz, xi, eta, calls = CK.creep_forces(creep, h, mobility, speed, delta, law, memory.copy(),
-                                                       tuple(contact.allocate()))
+                                                       contact.allocate())
     step = np.abs(solved(fx, fy, xi, eta) - np.asarray(f_last)).sum()
     assert residual(fx, fy, xi, eta) <= max(CK.CREEP_TOL * n, CK.CREEP_STEP_TOL * step)
     assert np.hypot(fx, fy) <= 0.3 * n * (1 + 1e-9)
     bound = 0.3 * n
     F1, F2, calls, a, b, fx, fy, mz, xi, eta = CK.creep_forces_bracketed(-bound, bound, bound, creep, h, mobility,
                                                                          f_last, speed, delta, law,
-                                                                         tuple(contact.allocate()))
+                                                                         contact.allocate())
     assert calls <= 2 * CK.BRACKET_SWEEPS * CK.BRACKET_CALLS
     assert abs(F1 - fx) + abs(F2 - fy) <= CK.CREEP_TOL * n
     assert residual(fx, fy, xi, eta) <= CK.CREEP_TOL * n

@@ -1,7 +1,8 @@
 """Numba kernels of the contact subpackage: Hertz law, FASTSIM, Archard wear deposit.
 
-Only float64 arrays and scalars in and out; FASTSIM allocates nothing, the wear deposit two scratch
-vectors of a few entries per call. The Python wrappers in
+Only float64 arrays and scalars in and out, grouped in the NamedTuples below (numba takes them; a
+swapped argument fails by name); FASTSIM allocates nothing, the wear deposit two scratch vectors of
+a few entries per call. The Python wrappers in
 :mod:`~corrcore.contact.hertz`, :mod:`~corrcore.contact.fastsim` and :mod:`~corrcore.contact.wear`
 validate inputs and allocate; a time integrator written with numba can call these directly.
 
@@ -13,6 +14,7 @@ of the wheel relative to the rail; tractions and forces act on the wheel, from t
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -20,6 +22,57 @@ import numpy as np
 # Index of each constant in the array passed to contact_step (built by WheelRailContact).
 I_CFORCE, I_CA, I_CB, I_CP, I_C11, I_C22, I_C23, I_G, I_MU, I_BOUND = range(10)
 N_CONSTANTS = 10
+
+
+class Patch(NamedTuple):
+    """One contact patch at one instant: the Hertz ellipse's semi-axes a (rolling direction) and
+    b (lateral), m, its normal force N, and FASTSIM's flexibilities L1, L2, L3, m/Pa (Kalker 1982,
+    eq. 8: :func:`flexibilities`)."""
+
+    a: float
+    b: float
+    normal_force: float
+    l1: float
+    l2: float
+    l3: float
+
+
+class TractionBound(NamedTuple):
+    """The traction bound of FASTSIM, fixed for a run: Coulomb friction mu (dimensionless) and its
+    shape, elliptic (Hertz's pressure) if ``elliptic``, else parabolic (Kalker's)."""
+
+    friction: float
+    elliptic: bool
+
+
+class PatchFields(NamedTuple):
+    """FASTSIM's element fields of one patch, each (ny, nx), filled at every call (scratch): element
+    centres x, y relative to the patch centre (m) and areas (m^2), tractions px, py on the wheel
+    (Pa), Hertz pressure pz (Pa), slip sx, sy per unit rolling distance (dimensionless). The names
+    of :class:`corrcore.contact.fastsim.FastsimResult`."""
+
+    x: np.ndarray
+    y: np.ndarray
+    area: np.ndarray
+    px: np.ndarray
+    py: np.ndarray
+    pz: np.ndarray
+    sx: np.ndarray
+    sy: np.ndarray
+
+
+class RailMesh(NamedTuple):
+    """The regular rail mesh that takes the wear, fixed for a run but for ``depth`` (updated in
+    place): depth (nx, ny) worn at the nodes (x0 + i hx, y0 + j hy), m; periodic in x with period
+    ``period`` (m) if it is > 0 (then hx = period / nx); Archard's k/H, m^2/N."""
+
+    depth: np.ndarray
+    x0: float
+    hx: float
+    y0: float
+    hy: float
+    period: float
+    k_over_h: float
 
 
 @nb.njit(cache=True)
@@ -56,9 +109,10 @@ def hertz_semi_axes(normal_force, c_a, c_b):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def fastsim_kernel(a, b, normal_force, xi, eta, phi, l1, l2, l3, mu, elliptic_bound,
-                   x, y, area, px, py, pz, sx, sy):
-    """Kalker's FASTSIM (VSD 11, 1982) on an ellipse; fills the (ny, nx) fields, returns (Fx, Fy, Mz).
+def fastsim_kernel(patch, xi, eta, phi, bound, fields):
+    """Kalker's FASTSIM (VSD 11, 1982) on the ellipse of ``patch`` (a Patch) at the creepages xi, eta
+    (dimensionless) and spin phi (1/m) under the TractionBound ``bound``; fills the (ny, nx)
+    PatchFields ``fields`` and returns (Fx, Fy, Mz), N and N m.
 
     Strips at y_j = -b + (j + 1/2) dy, dy = 2b/ny, each cut into nx elements of length
     dx_j = 2 a_j / nx, a_j = a sqrt(1 - y_j^2/b^2). Tractions live at the element centres
@@ -70,7 +124,7 @@ def fastsim_kernel(a, b, normal_force, xi, eta, phi, l1, l2, l3, mu, elliptic_bo
                = g p_trial / |p_trial|      otherwise                (slip)
 
     with the bound g = mu 2N/(pi a b) (1 - x^2/a^2 - y^2/b^2) (Kalker's parabolic pressure) or, if
-    elliptic_bound, mu p0 sqrt(1 - x^2/a^2 - y^2/b^2) (Hertz). Slip per unit rolling distance over a
+    bound.elliptic, mu p0 sqrt(1 - x^2/a^2 - y^2/b^2) (Hertz). Slip per unit rolling distance over a
     step: s = L_eff (p - p_trial)/step, L_eff = |c|/|w| (rigid slip c = (xi - phi y, eta + phi x) over
     the traction rate w above, clipped to [min L, max L]); for a single creepage this is Kalker's
     s = c - L dp/dx. A last half step from the last centre to the trailing edge (g = 0 there)
@@ -83,6 +137,11 @@ def fastsim_kernel(a, b, normal_force, xi, eta, phi, l1, l2, l3, mu, elliptic_bo
     last point of every strip sit on the trailing edge (g = 0) and the forces first-order accurate
     (-1/nx in the linear limit); centres make the force quadrature the midpoint rule (second order).
     """
+    a, b, normal_force = patch.a, patch.b, patch.normal_force
+    l1, l2, l3 = patch.l1, patch.l2, patch.l3
+    mu, elliptic_bound = bound.friction, bound.elliptic
+    x, y, area = fields.x, fields.y, fields.area
+    px, py, pz, sx, sy = fields.px, fields.py, fields.pz, fields.sx, fields.sy
     ny, nx = px.shape
     if a <= 0.0 or b <= 0.0 or normal_force <= 0.0:
         for j in range(ny):
@@ -182,8 +241,9 @@ def contact_step(penetration, xi, eta, phi, constants, x, y, area, px, py, pz, s
         l1, l2, l3 = flexibilities(a, b, constants[I_C11], constants[I_C22], constants[I_C23], constants[I_G])
     else:
         l1 = l2 = l3 = 1.0
-    fx, fy, mz = fastsim_kernel(a, b, n, xi, eta, phi, l1, l2, l3, constants[I_MU],
-                                constants[I_BOUND] != 0.0, x, y, area, px, py, pz, sx, sy)
+    fx, fy, mz = fastsim_kernel(Patch(a, b, n, l1, l2, l3), xi, eta, phi,
+                                TractionBound(constants[I_MU], constants[I_BOUND] != 0.0),
+                                PatchFields(x, y, area, px, py, pz, sx, sy))
     return n, a, b, fx, fy, mz
 
 
@@ -210,9 +270,10 @@ def _hat_share(lo, hi, node, lim_lo, lim_hi):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def archard_deposit(depth, x0, hx, y0, hy, period, x_patch, y_patch, b,
-                    x, y, area, pz, sx, sy, speed, k_over_h, dt):
-    """Add Archard wear of one patch over dt to the rail nodes, conserving the worn volume.
+def archard_deposit(mesh, x_patch, y_patch, b, fields, speed, dt):
+    """Add Archard wear of one patch over dt (s) to the nodes of the RailMesh ``mesh``, conserving the
+    worn volume: the patch centred at (x_patch, y_patch) on the rail (m), of lateral semi-axis b (m),
+    rolling at ``speed`` V (m/s), with the PatchFields ``fields`` of its last FASTSIM call.
 
     Worn volume of an element: dV = (k/H) pz |s| V area dt, m^3 (Archard; paper section 7), spread
     uniformly over the element's rectangle (centre (x_patch + x, y_patch + y) on the rail, size
@@ -224,6 +285,9 @@ def archard_deposit(depth, x0, hx, y0, hy, period, x_patch, y_patch, b,
     If period > 0 the mesh is periodic in x with nx = depth.shape[0] nodes and hx = period / nx.
     Returns (deposited volume, volume that fell outside the mesh), m^3.
     """
+    depth, x0, hx, y0, hy = mesh.depth, mesh.x0, mesh.hx, mesh.y0, mesh.hy
+    period, k_over_h = mesh.period, mesh.k_over_h
+    x, y, area, pz, sx, sy = fields.x, fields.y, fields.area, fields.pz, fields.sx, fields.sy
     nxr, nyr = depth.shape
     periodic = period > 0.0
     deposited = 0.0

@@ -153,10 +153,11 @@ def check_creepages(xi, eta, phi, names=("xi", "eta", "phi")) -> tuple[float, fl
             check_range(names[2], phi, -MAX_SPIN_CREEPAGE, MAX_SPIN_CREEPAGE, unit="1/m"))
 
 
-def allocate_fields(grid=DEFAULT_GRID) -> tuple[np.ndarray, ...]:
-    """Eight (ny, nx) float64 work arrays (x, y, area, px, py, pz, sx, sy) for the kernels."""
+def allocate_fields(grid=DEFAULT_GRID) -> K.PatchFields:
+    """Eight (ny, nx) float64 work arrays (x, y, area, px, py, pz, sx, sy) for the kernels, as the
+    NamedTuple :class:`corrcore.contact._kernels.PatchFields` (a tuple: ``*fields`` unpacks it)."""
     nx, ny = check_grid(grid)
-    return tuple(np.zeros((ny, nx)) for _ in range(8))
+    return K.PatchFields(*(np.zeros((ny, nx)) for _ in K.PatchFields._fields))
 
 
 def fastsim(contact: HertzContact, xi: float = 0.0, eta: float = 0.0, phi: float = 0.0, *,
@@ -181,7 +182,7 @@ def fastsim(contact: HertzContact, xi: float = 0.0, eta: float = 0.0, phi: float
         l1, l2, l3 = K.flexibilities(contact.a, contact.b, c11, c22, c23, mat.shear_modulus)
     else:
         l1 = l2 = l3 = 1.0
-    fx, fy, mz = K.fastsim_kernel(contact.a, contact.b, contact.normal_force, xi, eta, phi,
-                                  l1, l2, l3, mu, bound == "elliptic", *fields)
+    patch = K.Patch(float(contact.a), float(contact.b), float(contact.normal_force), l1, l2, l3)
+    fx, fy, mz = K.fastsim_kernel(patch, xi, eta, phi, K.TractionBound(mu, bound == "elliptic"), fields)
     return FastsimResult(float(fx), float(fy), float(mz), contact.normal_force, contact.a, contact.b,
                          mu, v, *fields)

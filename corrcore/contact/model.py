@@ -6,12 +6,12 @@ creep coefficients are computed once here. Per step only the numba kernel
 
     contact = WheelRailContact()                       # paper defaults: R_w 0.5 m, rail crown 0.3 m
     consts = contact.constants()                       # float64[10]
-    x, y, area, px, py, pz, sx, sy = contact.allocate()   # (ny, nx) work arrays, reused every step
+    fields = contact.allocate()                        # PatchFields: (ny, nx) work arrays, reused every step
     mesh = RailWearMesh(x_nodes, y_nodes, periodic_length=L)
+    rail = RailMesh(mesh.depth, mesh.x_nodes[0], mesh.hx, mesh.y_nodes[0], mesh.hy, mesh.period, k_over_h)
     # inside the @njit time loop, per wheel and step (~6.5 us + ~8 us on this machine):
-    n, a, b, fx, fy, mz = contact_step(delta, xi, eta, phi, consts, x, y, area, px, py, pz, sx, sy)
-    archard_deposit(mesh.depth, mesh.x_nodes[0], mesh.hx, mesh.y_nodes[0], mesh.hy, mesh.period,
-                    x_patch, y_patch, b, x, y, area, pz, sx, sy, speed, k_over_h, dt)
+    n, a, b, fx, fy, mz = contact_step(delta, xi, eta, phi, consts, *fields)
+    archard_deposit(rail, x_patch, y_patch, b, fields, speed, dt)
 
 Units SI; sign conventions as in :mod:`corrcore.contact.fastsim` (forces on the wheel from the rail).
 """

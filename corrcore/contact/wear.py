@@ -82,10 +82,10 @@ class RailWearMesh:
         Returns the volume deposited on the mesh, m^3.
         """
         dt = check_range("dt", dt, 0.0, None, unit="s")
-        dep, lost = K.archard_deposit(self.depth, self.x_nodes[0], self.hx, self.y_nodes[0], self.hy,
-                                      self.period, float(x_centre), float(y_centre), result.b, result.x, result.y,
-                                      result.area, result.pz, result.sx, result.sy, result.speed,
-                                      self.k_over_h, dt)
+        mesh = K.RailMesh(self.depth, float(self.x_nodes[0]), self.hx, float(self.y_nodes[0]), self.hy,
+                          float(self.period), self.k_over_h)
+        fields = K.PatchFields(result.x, result.y, result.area, result.px, result.py, result.pz, result.sx, result.sy)
+        dep, lost = K.archard_deposit(mesh, float(x_centre), float(y_centre), result.b, fields, result.speed, dt)
         self.deposited_volume += dep
         self.lost_volume += lost
         return dep

@@ -50,8 +50,8 @@ def creep_call(F1, F2, creep, h, mobility, f_last, speed, delta, law, fields):
     d2 = F2 - f_last[1]
     w1 = s1 + h * (m11 * d1 + m12 * d2)
     w2 = s2 + h * (m12 * d1 + m22 * d2)
-    (fx_el, fy_el, area, tx, ty, pz, sx, sy) = fields
-    n, a, b, fx, fy, mz = contact_step(delta, w1 / speed, w2 / speed, phi, law, fx_el, fy_el, area, tx, ty, pz, sx, sy)
+    n, a, b, fx, fy, mz = contact_step(delta, w1 / speed, w2 / speed, phi, law, fields.x, fields.y, fields.area,
+                                       fields.px, fields.py, fields.pz, fields.sx, fields.sy)
     return n, a, b, fx, fy, mz, w1 / speed, w2 / speed, w1, w2
 
 
@@ -73,7 +73,8 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
     amplitude at 20 km/h grow by 58 %; 0.1 |F - F_last| made it unstable). Where Newton has not
     converged in NEWTON_CALLS (impacts: h M times the creep stiffness ~ 20, a step-like g(F)), by
     :func:`creep_forces_bracketed` (to CREEP_TOL N). ``memory`` (N_MEMORY,) is this contact's row of
-    RunState.contact_memory (F_before and the Jacobian are updated here); ``fields`` its FASTSIM fields.
+    RunState.contact_memory (F_before and the Jacobian are updated here); ``fields`` its FASTSIM fields
+    (corrcore.contact._kernels.PatchFields).
     """
     m11, m12, m22 = mobility
     f1p = memory[MEM_FX]

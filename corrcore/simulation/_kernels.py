@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
-from corrcore.contact._kernels import I_CFORCE, archard_deposit
+from corrcore.contact._kernels import I_CFORCE, PatchFields, RailMesh, archard_deposit
 from corrcore.simulation._creep_kernels import creep_forces
 from corrcore.simulation.arrays import MEM_FX, MEM_FY, MEM_MZ, MEM_N, ContactWork, StepArrays
 from corrcore.track._kernels import railhead_rows
@@ -298,7 +298,7 @@ def contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memor
     and work.semi_b the lateral semi-axes b (0 out of contact) for the wear deposit.
 
     rows: the railhead rows (5, n_rail) of both contacts; memory: RunState.contact_memory; fields: the
-    FASTSIM fields of both contacts (each a tuple of (ny, nx) arrays); work: a ContactWork."""
+    FASTSIM fields of both contacts (a PatchFields each, :func:`contact_fields`); work: a ContactWork."""
     h = 0.5 * stepping.dt
     speed = stepping.speed
     spin = wheelset.spin
@@ -343,17 +343,18 @@ def contact_forces(x_c, stepping, wheelset, contact, rows, railhead, step, memor
 
 @njit(cache=True, nogil=True)
 def contact_fields(fields, c):
-    """The FASTSIM fields (FastsimFields) of contact c as a tuple of (ny, nx) arrays."""
-    return (fields.element_x[c], fields.element_y[c], fields.element_area[c], fields.traction_x[c],
-            fields.traction_y[c], fields.pressure[c], fields.slip_x[c], fields.slip_y[c])
+    """The FASTSIM fields (FastsimFields) of contact c as the contact kernels' PatchFields, (ny, nx) each."""
+    return PatchFields(fields.element_x[c], fields.element_y[c], fields.element_area[c], fields.traction_x[c],
+                       fields.traction_y[c], fields.pressure[c], fields.slip_x[c], fields.slip_y[c])
 
 
 @njit(cache=True, nogil=True)
 def deposit_wear(c, x_c, stepping, contact, railhead, wear, fields, b):
-    """Archard wear of contact c over one step onto wear.depth[c]: (deposited, lost) volume, m^3."""
-    (fx_el, fy_el, area, tx, ty, pz, sx, sy) = fields
-    return archard_deposit(wear.depth[c], 0.0, wear.hx, wear.y0, wear.hy, railhead.length, x_c, contact.e[c], b,
-                           fx_el, fy_el, area, pz, sx, sy, stepping.speed, wear.k_over_h, stepping.dt)
+    """Archard wear of contact c over one step onto wear.depth[c] (the ring's periodic mesh from x = 0),
+    with the PatchFields ``fields`` of its last FASTSIM call and the lateral semi-axis b (m):
+    (deposited, lost) volume, m^3."""
+    mesh = RailMesh(wear.depth[c], 0.0, wear.hx, wear.y0, wear.hy, railhead.length, wear.k_over_h)
+    return archard_deposit(mesh, x_c, contact.e[c], b, fields, stepping.speed, stepping.dt)
 
 
 @njit(cache=True, nogil=True)
