@@ -203,6 +203,14 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self.state.show_3d = True
         return pn.Column(frame, caption, controls, sizing_mode="stretch_width")
 
+    # -- growth map -----------------------------------------------------------------------------------
+    def growth_panel(self):
+        """The growth-rate map (corrcore_app.growth_view), computed by the state from now on."""
+        from corrcore_app.growth_view import GrowthMapView
+        self.growth_view = GrowthMapView(self.state, schedule=self._next_tick if self._doc is not None else None)
+        self.state.show_growth = True
+        return self.growth_view.panel()
+
     # -- page -----------------------------------------------------------------------------------------
     def _alert(self):
         return pn.pane.Alert(self.state.param.error, alert_type="danger", css_classes=["corrcore-error"],
@@ -243,7 +251,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         view3d = self.view3d() if self._use_3d else pn.pane.Markdown("3D view off")
         main = main_area(pn.Column(self._alert(), pn.Row(spinner, self._status()), sizing_mode="stretch_width"),
                          self.campbell.figure, view3d, self.receptance.figure, self.track.figure,
-                         runs_panel(self.state, self.study_plot, self.wear_plots))
+                         self.growth_panel(), runs_panel(self.state, self.study_plot, self.wear_plots))
         self.state.initialise()                   # starts the background work; its results wait for the page
         # one root per area: Bokeh recomputes the document's model graph once per root added (1.2 s for
         # 24 roots, on the event loop, for every new session)

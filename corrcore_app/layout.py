@@ -83,8 +83,8 @@ def _card(content, title: str):
     return pn.Card(content, title=title, sizing_mode="stretch_width", collapsible=False)
 
 
-def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, runs) -> list:
-    """The main area: the status header, then Campbell and 3D, the two receptances, the runs."""
+def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, growth, runs) -> list:
+    """The main area: the status header, then Campbell and 3D, the two receptances, the growth map, the runs."""
     bokeh = lambda figure: pn.pane.Bokeh(figure, sizing_mode="stretch_width")
     return [
         header,
@@ -92,5 +92,6 @@ def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, 
                sizing_mode="stretch_width"),
         pn.Row(_card(bokeh(receptance_figure), "Wheelset receptance"), _card(bokeh(track_figure), "Track receptance"),
                sizing_mode="stretch_width"),
+        _card(growth, "Growth-rate map: does the roughness grow here?"),
         _card(runs, "Runs: wear and what-if studies"),
     ]

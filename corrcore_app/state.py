@@ -28,6 +28,7 @@ import param
 from corrcore.errors import InputError
 from corrcore.wheelset.campbell import CampbellResult
 from corrcore_app import compute as C
+from corrcore_app import growth as G
 from corrcore_app.engine import Engine
 from corrcore_app.inputs import STUDY_FACTORS, TRACK_INPUTS, ExplorerInputs
 from corrcore_app.runner import RunCache
@@ -42,7 +43,8 @@ SHARED_STUDIES = RunCache(max_entries=32, max_bytes=32 * 2**20)
 SHARED_WEAR = RunCache(max_entries=16, max_bytes=256 * 2**20)
 
 COMPUTING = {"wheelset": "wheelset model and Campbell diagram", "receptance": "wheelset receptance",
-             "track": "track receptance", "scene": "3D scene"}
+             "track": "track receptance", "scene": "3D scene", "growth": "growth-rate map",
+             "growth_fine": "growth-rate map (fine grid)", "growth_point": "growth at the operating point"}
 """What each kind of background computation computes, in the user's words."""
 
 
@@ -58,9 +60,11 @@ def scene_model(key: str):
     return ModeAnimator(model, vertices), mesh
 
 
-LANES = {"wheelset": "wheelset", "track": "track"}
-"""Lanes of a ThreadEngine (corrcore_app.engine): the wheelset (seconds to minutes when a model is built)
-and the track (0.1 - 2 s) each have a thread; the quick kinds (receptance, scene) share one, in order."""
+LANES = {"wheelset": "wheelset", "track": "track", "growth": "growth", "growth_fine": "growth",
+         "growth_point": "growth"}
+"""Lanes of a ThreadEngine (corrcore_app.engine): the wheelset (seconds to minutes when a model is built),
+the track (0.1 - 2 s) and the growth map (0.3 - 2 s; its kinds share one growth model, so one thread)
+each have a thread; the quick kinds (receptance, scene) share one, in order."""
 SLOW = ("wheelset",)
 """Kinds that take seconds (a new model may be built): the status line names them while they run. The
 others take tens of milliseconds; a view shows them by its busy indicator, not by rewriting the status
@@ -96,6 +100,8 @@ class ExplorerState(ExplorerInputs):
     track_shown = param.ClassSelector(class_=C.TrackInputs, default=None, doc="the track inputs of track_curves")
     excitation = param.Dict(None, doc="the line f = V / wavelength over the speed range: x (km/h), y (Hz)")
     excitation_hz = param.Number(None, allow_None=True, doc="f = V / wavelength at the current speed (Hz)")
+    growth = param.ClassSelector(class_=G.GrowthMap, constant=True, precedence=-1, doc="the growth-rate map")
+    show_growth = param.Boolean(False, precedence=-1, doc="compute the growth map (a view showing it sets it)")
     show_3d = param.Boolean(False, precedence=-1, doc="compute the 3D scene (a view with a 3D panel sets it)")
     scene = param.ClassSelector(class_=SceneSpec, default=None, doc="the selected mode's waves at the speed")
     scene_mesh = param.ClassSelector(class_=SceneMesh, default=None, doc="the solid the scene animates")
@@ -118,6 +124,7 @@ class ExplorerState(ExplorerInputs):
             self.study = TrackStudy(self.engine, SHARED_STUDIES if study_cache is None else study_cache,
                                     report=self.report)
             self.wear = WearRun(self.engine, SHARED_WEAR if wear_cache is None else wear_cache, report=self.report)
+            self.growth = G.GrowthMap(self._submit, self._cancel)
 
     def initialise(self) -> ExplorerState:
         """Start: compute every result once (in the background with a thread engine); idempotent."""
@@ -229,6 +236,7 @@ class ExplorerState(ExplorerInputs):
                               status=self._describe(result, selection))
             if (self.speed_kmh, self.damping_percent) != (speed, damping):
                 self._request_receptance()           # the speed or damping moved while this computed
+            self._request_growth()
         self._submit("wheelset", compute, apply, on_error=self._revert_wheelset)
 
     @staticmethod
@@ -275,6 +283,7 @@ class ExplorerState(ExplorerInputs):
     def _damping_changed(self) -> None:
         if self._started:
             self._request_receptance()
+            self._request_growth()
 
     def _request_receptance(self) -> None:
         """The receptance at the current speed (and at rest when the damping or the model changed)."""
@@ -341,6 +350,7 @@ class ExplorerState(ExplorerInputs):
             self._request_track()
 
     def _request_track(self) -> None:
+        self._request_growth()
         inputs = self.track_inputs()
         if inputs == self.track_shown:
             self._cancel("track")
@@ -349,6 +359,33 @@ class ExplorerState(ExplorerInputs):
         def apply(curves):
             self.param.update(track_curves=curves, track_shown=inputs)
         self._submit("track", lambda: C.track_receptance_curves(inputs), apply)
+
+    # -- growth map ---------------------------------------------------------------------------------
+    def _growth_inputs(self) -> G.GrowthInputs | None:
+        """The growth map's inputs: the wheelset on show (as the Campbell diagram), the current damping
+        and track; None before the first wheelset."""
+        if self.wheelset_shown is None:
+            return None
+        _, _, kind, stress = self.wheelset_shown
+        return G.GrowthInputs(self.model_key, kind, stress, self.damping_percent, self.track_inputs()).normalised()
+
+    @param.depends("show_growth", watch=True)
+    def _request_growth(self) -> None:
+        if self._started and self.show_growth:
+            self.growth.request(self._growth_inputs(), self.speed_kmh, self.wavelength_cm)
+
+    @param.depends("speed_kmh", "wavelength_cm", watch=True)
+    def _request_growth_point(self) -> None:
+        if self._started and self.show_growth:
+            self.growth.request_point(self.speed_kmh, self.wavelength_cm)
+
+    def set_operating_point(self, speed_kmh: float, wavelength_cm: float) -> None:
+        """Speed and wavelength from a point of the growth map (a click), kept inside the sliders' bounds
+        and on their steps (1 km/h, 0.1 cm)."""
+        lo, hi = self.param.speed_kmh.bounds
+        wlo, whi = self.param.wavelength_cm.bounds
+        self.param.update(speed_kmh=float(min(max(round(speed_kmh), lo), hi)),
+                          wavelength_cm=float(min(max(round(wavelength_cm, 1), wlo), whi)))
 
     # -- 3D view ----------------------------------------------------------------------------------
     def select_branch(self, index: int) -> None:

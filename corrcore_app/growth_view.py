@@ -1,0 +1,107 @@
+"""The growth-rate map panel: a HoloViews heat map of the state's growth map, bound to the state.
+
+Layers (each a ``hv.DynamicMap`` on the state's parameters, so a moved operating point redraws only
+its marker): the map (``hv.Image`` of growth per passage in ``corrcore_app.growth.GROWTH_UNIT``,
+diverging colours with 0 neutral, hover: growth, wear phase, excitation frequency), the Campbell
+branches that meet at the diagram's crossings (wavelength = V / f(V), their meeting points marked
+and named), and the operating point. A click on the map sets the speed and wavelength
+(:meth:`corrcore_app.state.ExplorerState.set_operating_point`). The state computes; this only draws.
+"""
+
+from __future__ import annotations
+
+import holoviews as hv
+import numpy as np
+import panel as pn
+from holoviews import streams
+
+from corrcore_app import growth as G
+
+hv.extension("bokeh", logo=False)
+
+SPEED = hv.Dimension("speed_kmh", label="Speed V", unit="km/h")
+WAVELENGTH = hv.Dimension("wavelength_cm", label="Roughness wavelength", unit="cm")
+GROWTH = hv.Dimension("growth", label="Growth", unit=G.GROWTH_UNIT)
+PHASE = hv.Dimension("phase_deg", label="Wear phase (180: at the troughs)", unit="deg")
+FREQUENCY = hv.Dimension("frequency_hz", label="Excitation V/lambda", unit="Hz")
+BOUNDS = (float(G.SPEEDS_KMH[0]), float(G.WAVELENGTHS_CM[0]), float(G.SPEEDS_KMH[-1]), float(G.WAVELENGTHS_CM[-1]))
+HEIGHT = 420
+
+
+def _image(result):
+    if result is None:
+        grid = np.full((2, 2), np.nan)
+        data = (BOUNDS[0::2], BOUNDS[1::2], grid, grid, grid)
+        limit = 1.0
+    else:
+        data = (result["speed_kmh"], result["wavelength_cm"], result["growth"], result["phase_deg"],
+                result["frequency_hz"])
+        limit = result["colour_limit"]
+    return hv.Image(data, kdims=[SPEED, WAVELENGTH], vdims=[GROWTH, PHASE, FREQUENCY]).opts(
+        cmap="RdBu_r", clim=(-limit, limit), colorbar=True, clabel=f"Growth ({G.GROWTH_UNIT})",
+        tools=["hover", "tap"], responsive=True, height=HEIGHT, clipping_colors={"NaN": "#eeeeee"},
+        title="Linear growth rate per passage (red: the roughness grows, blue: it decays)")
+
+
+def _branches(campbell):
+    curves = G.crossing_curves(campbell) if campbell is not None else {"xs": [], "ys": [], "label": [],
+                                                                        "speed_kmh": [], "wavelength_cm": [],
+                                                                        "name": []}
+    paths = hv.Path([{SPEED.name: x, WAVELENGTH.name: y, "branch": lb}
+                     for x, y, lb in zip(curves["xs"], curves["ys"], curves["label"])],
+                    kdims=[SPEED, WAVELENGTH], vdims=["branch"]).opts(
+        color="black", line_dash="dashed", line_width=1.2, alpha=0.7, tools=["hover"])
+    points = hv.Points((curves["speed_kmh"], curves["wavelength_cm"], curves["name"]),
+                       kdims=[SPEED, WAVELENGTH], vdims=["crossing"]).opts(
+        marker="square", size=9, color="white", line_color="black", tools=["hover"])
+    labels = hv.Labels((curves["speed_kmh"], curves["wavelength_cm"], curves["name"]),
+                       kdims=[SPEED, WAVELENGTH], vdims=["crossing"]).opts(
+        text_font_size="9pt", yoffset=0.9, text_color="black")
+    return paths * points * labels
+
+
+def _operating_point(speed_kmh, wavelength_cm):
+    return hv.Points([(speed_kmh, wavelength_cm)], kdims=[SPEED, WAVELENGTH]).opts(
+        marker="circle", size=13, fill_alpha=0, line_color="lime", line_width=3)
+
+
+class GrowthMapView:
+    """The map of ``state.growth`` with the crossings of ``state.campbell`` and the operating point."""
+
+    def __init__(self, state, schedule=None):
+        """``schedule(callback)``: where a click's change of the state runs (a served page: the session's
+        next tick, under the document lock; HoloViews hands the click over outside it). Default: at once."""
+        self.state = state
+        self._schedule = schedule or (lambda callback: callback())
+        image = hv.DynamicMap(_image, streams=[streams.Params(state.growth, ["result"])])
+        branches = hv.DynamicMap(_branches, streams=[streams.Params(state, ["campbell"])])
+        point = hv.DynamicMap(_operating_point, streams=[streams.Params(state, ["speed_kmh", "wavelength_cm"])])
+        self.tap = streams.Tap(source=image, x=None, y=None)
+        self.tap.add_subscriber(self._on_tap)
+        self.overlay = (image * branches * point).opts(
+            hv.opts.Overlay(legend_position="right", responsive=True, height=HEIGHT, xlim=BOUNDS[0::2],
+                            ylim=BOUNDS[1::2]))
+        self.pane = pn.pane.HoloViews(self.overlay, sizing_mode="stretch_width", height=HEIGHT,
+                                      css_classes=["corrcore-growth-map"], linked_axes=False)
+
+    def _on_tap(self, x=None, y=None) -> None:
+        if x is not None and y is not None:
+            self._schedule(lambda: self.state.set_operating_point(x, y))
+
+    def summary(self):
+        def text(result, here, speed, wavelength):
+            return G.growth_summary(result, here if here and here.get("speed_kmh") == speed
+                                    and here.get("wavelength_cm") == wavelength else None, speed, wavelength)
+        return pn.pane.Markdown(pn.bind(text, self.state.growth.param.result, self.state.growth.param.here,
+                                        self.state.param.speed_kmh, self.state.param.wavelength_cm),
+                                css_classes=["corrcore-growth-summary"], sizing_mode="stretch_width")
+
+    def panel(self):
+        """The card's content: the map, what it shows, and the readout at the operating point."""
+        about = pn.pane.Markdown(
+            "Linear model of the coupled wheelset-track-contact system (`corrcore growth`, docs/growth.md): "
+            "the 1x wear per passage of a roughness A sin(kx), as the growth of its amplitude. Same wheelset "
+            "model, damping and track as the plots above, on the converged ring. Dashed: the Campbell branches "
+            "that cross, where V / wavelength = f(V); squares: their crossings. **Click the map** to set the "
+            "speed and wavelength.", sizing_mode="stretch_width")
+        return pn.Column(about, self.pane, self.summary(), sizing_mode="stretch_width")
