@@ -3,8 +3,10 @@
 No Panel, Bokeh or HoloViews here: :func:`growth_map` returns plot-ready arrays in the units of the
 page, :func:`point_growth` the growth at the operating point itself, :func:`crossing_curves` the
 Campbell branches of the diagram's crossings drawn in the map's plane, and :class:`GrowthMap` is the
-state's part that asks the state's engine for them. The map uses what the wear run and the Campbell diagram use: the same wheelset model (geometry
-key, model kind, stress stiffening, modal damping), the same track inputs (on the ring of
+state's part that asks the state's engine for them.
+
+The map uses what the wear run and the Campbell diagram use: the same wheelset model (geometry key,
+model kind, stress stiffening, modal damping), the same track inputs (on the ring of
 ``corrcore.growth.model.DEFAULT_BAYS`` bays, the converged ring of ``corrcore growth`` without
 ``--bays``, docs/growth.md) and the time simulation's defaults for everything else.
 
