@@ -3,8 +3,8 @@
 :func:`run_sweep` submits one task per point not yet done (corrcore.sweeps.point.compute_point),
 collects the answers as they complete (``distributed.as_completed``), writes the file every
 ``checkpoint_seconds`` and at the end, and on KeyboardInterrupt cancels what is left, writes what is
-done and re-raises. The sweep's inputs are scattered once to every worker; the wheelset model and the
-tracks are built on the workers and kept there (corrcore.sweeps.point.worker_models).
+done and re-raises. A task carries the one-point spec (SweepSpec.point, a few kB); the wheelset model
+and the tracks are built on the workers and kept there (corrcore.sweeps.point.worker_models).
 """
 
 from __future__ import annotations
@@ -42,8 +42,25 @@ def local_cluster(workers: int | None = None):
     thread each; scheduler, workers and dashboard listen on 127.0.0.1 only."""
     from distributed import LocalCluster
     n = (os.cpu_count() or 1) if workers is None else check_integer("--workers", workers, 1, MAX_LOCAL_WORKERS)
-    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+    with _workers_ignore_ctrl_c():
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                            dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL)
+
+
+@contextlib.contextmanager
+def _workers_ignore_ctrl_c():
+    """SIGINT ignored while the worker processes start: they inherit it, so Ctrl-C (sent to the whole
+    process group) reaches only this process, which cancels the tasks, saves and closes the cluster."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 @contextlib.contextmanager
@@ -122,8 +139,9 @@ def run_sweep(spec: SweepSpec, out, client, *, progress=None, checkpoint_seconds
     write(ds, out)
     if not todo:
         return ds
-    shared = client.scatter(spec, broadcast=True, hash=False)
-    futures = {client.submit(point, shared, i, j, k, pure=False): (i, j, k) for i, j, k in todo}
+    # each task carries its one-point spec (a few kB), not the grid; no scattered data that a lost worker
+    # could take with it
+    futures = {client.submit(point, spec.point(i, j, k), pure=False): (i, j, k) for i, j, k in todo}
     done = failed = 0
     last_write = time.perf_counter()
     try:

@@ -108,7 +108,7 @@ def worker_models(spec, j: int, k: int = 0):
             _track(json.dumps(tp.to_dict(), sort_keys=True), spec.ring_bays(j)))
 
 
-def simulate_point(spec, i: int, j: int, k: int = 0):
+def simulate_point(spec, i: int = 0, j: int = 0, k: int = 0):
     """(SimulationResult, b0 in m) of point (speed i, wavelength j, parameter value k): the same call as
     ``corrcore simulate`` (``simulate(params, profile, model, track)``), with the models of this process."""
     from corrcore.simulation.integrator import build, check_work
@@ -122,7 +122,7 @@ def simulate_point(spec, i: int, j: int, k: int = 0):
     return simulate(params, profile, stepper=stepper), b0
 
 
-def compute_point(spec, i: int, j: int, k: int = 0) -> dict:
+def compute_point(spec, i: int = 0, j: int = 0, k: int = 0) -> dict:
     """The FIGURES of one point, ``seconds`` (its wall time on the worker, s) and ``error`` ('' if it
     ran; otherwise the exception in one line and NaN figures): a failed point never raises."""
     t0 = time.perf_counter()

@@ -139,6 +139,11 @@ class SweepSpec:
             d[key] = tuple(d[key])
         return cls(**d)
 
+    def point(self, i: int, j: int, k: int = 0) -> SweepSpec:
+        """The one-point sweep of point (i, j, k): what a task carries (a few kB, whatever the grid)."""
+        return dataclasses.replace(self, speeds=(self.speeds[i],), wavelengths=(self.wavelengths[j],),
+                                   values=(self.values[k],) if self.parameter else ())
+
     def track_parameters(self, k: int = 0):
         """TrackParameters of parameter value k (without n_bays: the Table 1 default)."""
         from corrcore.track import TrackParameters
