@@ -9,6 +9,7 @@ simulation.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -278,16 +279,58 @@ def _solve_inplace(M, R):
             R[c, j] = s * inv
 
 
+class UnitCell(NamedTuple):
+    """The unit cell of the infinite periodic track (corrcore.track.infinite.BlochCell), fixed:
+    par (3, 5) and cut (3, 2) per rail motion (above), n_harm (3,) the largest |m| of the Bloch
+    harmonics kept per motion, zeta the rails' modal damping ratio, spacing d (m), foot (3, 3) the
+    foot coefficients Phi (3 components, 3 motions) and foot_inv its inverse."""
+
+    par: np.ndarray
+    cut: np.ndarray
+    n_harm: np.ndarray
+    zeta: float
+    spacing: float
+    foot: np.ndarray
+    foot_inv: np.ndarray
+
+
+class CellFrequencies(NamedTuple):
+    """The frequencies of one receptance and what depends on them alone: omega (n_f,) rad/s, the
+    sleeper's seat receptance (n_f, 6, 6) (m/N, rad/(N m)) and the pads' impedance (n_f, 6)."""
+
+    omega: np.ndarray
+    seat_receptance: np.ndarray
+    pad_impedance: np.ndarray
+
+
+class CellPoints(NamedTuple):
+    """Output and input of one receptance on the railheads (corrcore.track.infinite.Points):
+    positions xs = (x_in, x_out, x_out - x_in) (m), harmonics[p, m + M] = exp(2 pi i m xs[p] / d)
+    for |m| <= M, head coefficients c_out, c_in (3,), and the output and input rails (0 or 1)."""
+
+    harmonics: np.ndarray
+    xs: np.ndarray
+    c_out: np.ndarray
+    c_in: np.ndarray
+    rail: int
+    rail_in: int
+
+
 @njit(cache=True, nogil=True)
-def bloch_cell(omega, G_s, Z, fidx, mu, par, cut, n_harm, zeta, d, Phi, Pinv, E, xs, c_out, c_in,
-               rail, rail_in, out):
+def bloch_cell(cell, frequencies, points, fidx, mu, out):
     """out[i] = (H(mu_i) + H(-mu_i)) / 2, the unit-cell receptance of eq. (6) of
-    corrcore.track.infinite at omega[fidx[i]] (rad/s) and Bloch phase mu_i in [0, pi].
+    corrcore.track.infinite at omega[fidx[i]] (rad/s) and Bloch phase mu_i in [0, pi], m/N, for
+    the UnitCell ``cell``, the CellFrequencies ``frequencies`` and the CellPoints ``points``.
 
     G_s (n_f, 6, 6), Z (n_f, 6): sleeper seat receptance and pad impedance per frequency;
     E[p, m + M] = exp(2 pi i m x_p / d) for the points xs = (x_in, x_out, x_out - x_in), |m| <= M;
     Phi, Pinv: foot coefficients (3 comps, 3 motions) and their inverse. K0 is block diagonal
     and g, beta (h, alpha) live on the input (output) rail only, which the loops exploit."""
+    par, cut, n_harm, zeta, d = cell.par, cell.cut, cell.n_harm, cell.zeta, cell.spacing
+    Phi, Pinv = cell.foot, cell.foot_inv
+    omega, G_s, Z = frequencies.omega, frequencies.seat_receptance, frequencies.pad_impedance
+    E, xs, c_out, c_in = points.harmonics, points.xs, points.c_out, points.c_in
+    rail, rail_in = points.rail, points.rail_in
     M_max = (E.shape[1] - 1) // 2
     sums = np.zeros((3, 7), dtype=np.complex128)          # per motion: S, (C, S) at x_in, x_out, dx
     kap = np.zeros(3, dtype=np.complex128)

@@ -195,15 +195,16 @@ class BlochCell:
         return out
 
     @cached_property
-    def kernel_data(self):
-        """(par (3, 5), cut (3, 2), n_harm (3,)) for _kernels.bloch_cell; cut < 0: no branch."""
+    def kernel_data(self) -> _kernels.UnitCell:
+        """The cell for _kernels.bloch_cell: par (3, 5), cut (3, 2) (cut < 0: no branch), n_harm (3,),
+        damping, spacing and foot coefficients."""
         par = np.array([m.par for m in self.motions], dtype=float)
         cut = -np.ones((3, 2))
         n_harm = np.zeros(3, np.int64)
         for i, c in enumerate(self.cut):
             cut[i, :len(c)] = c
             n_harm[i] = int(np.ceil((max(c) * self.d + np.pi) / (2 * np.pi)))   # all |k_m| <= cut
-        return par, cut, n_harm
+        return _kernels.UnitCell(par, cut, n_harm, float(self.zeta), float(self.d), self.foot, self.foot_inv)
 
     def breakpoints(self) -> np.ndarray:
         """Phases in (0, pi) where a Bloch harmonic crosses its cut-off, |mu + 2 pi m| = cut d:
@@ -255,24 +256,22 @@ class Integrand:
         from corrcore.track.receptance import sleeper_seat_receptance
         self.cell, self.pts = cell, pts
         self.omega = np.ascontiguousarray(omega, dtype=float)
-        self.G_s = np.ascontiguousarray(sleeper_seat_receptance(cell.sleeper, self.omega))
-        self.Z = np.ascontiguousarray(cell.pad_impedance(self.omega))
-        self.par, self.cut, self.n_harm = cell.kernel_data
-        self.xs = np.array([pts.x_in, pts.x_out, pts.x_out - pts.x_in])
-        m = np.arange(-self.n_harm.max(), self.n_harm.max() + 1)
-        self.E = np.exp(2j * np.pi * np.outer(self.xs, m) / cell.d)
-        self.c_out = np.asarray(pts.c_out, dtype=float)
-        self.c_in = np.asarray(pts.c_in, dtype=float)
+        self.frequencies = _kernels.CellFrequencies(
+            self.omega, np.ascontiguousarray(sleeper_seat_receptance(cell.sleeper, self.omega)),
+            np.ascontiguousarray(cell.pad_impedance(self.omega)))
+        n_harm = cell.kernel_data.n_harm
+        xs = np.array([pts.x_in, pts.x_out, pts.x_out - pts.x_in])
+        m = np.arange(-n_harm.max(), n_harm.max() + 1)
+        self.points = _kernels.CellPoints(np.exp(2j * np.pi * np.outer(xs, m) / cell.d), xs,
+                                          np.asarray(pts.c_out, dtype=float), np.asarray(pts.c_in, dtype=float),
+                                          int(pts.rail), int(pts.rail_in))
 
     def __call__(self, fidx, mu) -> np.ndarray:
         """Values at omega[fidx[i]], phase mu[i] in [0, pi]."""
         fidx = np.ascontiguousarray(fidx, dtype=np.int64)
         mu = np.ascontiguousarray(mu, dtype=float)
         out = np.empty(mu.size, complex)
-        c = self.cell
-        _kernels.bloch_cell(self.omega, self.G_s, self.Z, fidx, mu, self.par, self.cut, self.n_harm, c.zeta,
-                            c.d, c.foot, c.foot_inv, self.E, self.xs, self.c_out, self.c_in, self.pts.rail,
-                            self.pts.rail_in, out)
+        _kernels.bloch_cell(self.cell.kernel_data, self.frequencies, self.points, fidx, mu, out)
         return out
 
     def grid(self, mu) -> np.ndarray:
