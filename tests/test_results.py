@@ -112,6 +112,7 @@ def results(disc_model, track):
         "track_ring": track_receptance(track, np.linspace(50.0, 900.0, 12), track="ring"),
         "track_infinite": track_receptance(track, np.linspace(50.0, 900.0, 4)),
         "moving_load": run_moving_load(track, 30.0, duration=40 * 1e-4, dt=1e-4),
+        "track_modes": track.undamped_modes(),
         "hertz": contact,
         "fastsim": fastsim(contact, 1e-3, -2e-4, 0.1, grid=(8, 4)),
         "simulation": sim,
@@ -124,8 +125,8 @@ def results(disc_model, track):
     return out
 
 
-NAMES = ["receptance", "campbell", "modes", "track_ring", "track_infinite", "moving_load", "hertz", "fastsim",
-         "simulation", "evolution", "growth", "paper"]
+NAMES = ["receptance", "campbell", "modes", "track_ring", "track_infinite", "moving_load", "track_modes", "hertz",
+         "fastsim", "simulation", "evolution", "growth", "paper"]
 
 
 def test_every_results_class_is_covered(results):
@@ -135,6 +136,7 @@ def test_every_results_class_is_covered(results):
     import corrcore.simulation.evolution
     import corrcore.simulation.paper_cases
     import corrcore.simulation.wear_passage
+    import corrcore.track.model
     import corrcore.track.moving_load
     import corrcore.track.receptance
     import corrcore.wheelset.campbell

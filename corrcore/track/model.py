@@ -33,6 +33,7 @@ from functools import cached_property
 import numpy as np
 
 from corrcore.errors import InputError
+from corrcore.results import Result
 from corrcore.track.parameters import RailPad, RailSection, TrackParameters
 from corrcore.track.rail import (
     LATERAL,
@@ -259,8 +260,9 @@ class TrackModel:
 
 
 @dataclass
-class TrackModes:
-    """Undamped modes of the assembled track: frequency_hz, damping_ratio (estimate), shapes (columns in q)."""
+class TrackModes(Result):
+    """Undamped modes of the assembled track: frequency_hz (Hz), damping_ratio (estimate, -), shapes
+    (columns in q). to_dict / save / load: :class:`corrcore.results.Result`."""
 
     frequency_hz: np.ndarray
     damping_ratio: np.ndarray
@@ -268,9 +270,6 @@ class TrackModes:
 
     def __iter__(self):
         return iter((self.frequency_hz, self.damping_ratio, self.shapes))
-
-    def to_dict(self) -> dict:
-        return {"frequency_hz": self.frequency_hz.tolist(), "damping_ratio": self.damping_ratio.tolist()}
 
 
 def pad_in_series(pad: RailPad, section: RailSection, residual) -> tuple[np.ndarray, np.ndarray]:
