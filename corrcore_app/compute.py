@@ -233,6 +233,21 @@ def periodic_bays(wavelength_cm: float, spacing_m: float, max_bays: int = MAX_BA
     return n_bays, int(ratio * n_bays)
 
 
+def nearest_periodic(wavelength_cm: float, spacing_m: float, max_bays: int = MAX_BAYS) -> tuple[float, int]:
+    """(wavelength_cm, n_bays) of the wear run for a roughness of ``wavelength_cm``: the wavelength itself
+    when the cyclic track of at most ``max_bays`` bays holds it a whole number of times (periodic_bays),
+    else the nearest wavelength on the slider's 1 mm grid that it holds (ties: the longer one)."""
+    try:
+        return float(wavelength_cm), periodic_bays(wavelength_cm, spacing_m, max_bays)[0]
+    except InputError:
+        check_wavelength(wavelength_cm)
+        fits = _periodic_wavelengths_cm(spacing_m, max_bays)
+        if not fits:
+            raise
+        near = min(fits, key=lambda w: (abs(w - wavelength_cm), -w))
+        return near, periodic_bays(near, spacing_m, max_bays)[0]
+
+
 def _periodic_wavelengths_cm(spacing_m: float, max_bays: int) -> list[float]:
     """Wavelengths on the slider's 1 mm grid that fit a cyclic track of at most ``max_bays`` bays."""
     d = round(spacing_m * 1e4)

@@ -59,8 +59,12 @@ class ExplorerInputs(param.Parameterized):
     amplitude_percent = param.Number(4.0, bounds=(0.0, 20.0), step=0.5, label="3D amplitude (% of radius)")
     playing = param.Boolean(True, label="Play")
     color_by_displacement = param.Boolean(True, label="Colour by |displacement|")
-    n_bays = param.Integer(11, constant=True, label="Cyclic track bays (from wavelength and spacing)",
-                           doc="derived: the fewest bays on which the roughness is periodic")
+    n_bays = param.Integer(11, constant=True, label="Cyclic track bays of the wear run",
+                           doc="derived: the fewest bays on which the wear run's roughness is periodic")
+    wear_wavelength_cm = param.Number(11.0, constant=True, label="Wear run wavelength (cm)",
+                                      doc="derived: the roughness wavelength of the wear run, the slider's when "
+                                          "the cyclic track holds it a whole number of times, else the nearest "
+                                          "that it holds (compute.nearest_periodic)")
 
     def geometry_key(self) -> str:
         """The model cache key of the chosen geometry; InputError for 'uploaded' without an upload."""
@@ -70,16 +74,24 @@ class ExplorerInputs(param.Parameterized):
         return C.TrackInputs(*(getattr(self, name) for name in TRACK_INPUTS), self.n_bays)
 
     def wear_inputs(self):
-        """The WearInputs of the current inputs (SI); InputError if the roughness is not periodic on the
-        cyclic track or the wheelset does not move."""
+        """The WearInputs of the current inputs (SI), at the wear run's wavelength (wear_wavelength_cm:
+        periodic on the cyclic track); InputError if the wheelset does not move."""
         from corrcore_app.wear import WearInputs
         if self.speed_kmh <= 0:
             raise InputError("speed = 0 km/h: the wear simulation needs a moving wheelset (speed > 0)")
-        n_bays, _ = C.periodic_bays(self.wavelength_cm, self.sleeper_spacing_m)
+        wavelength_cm, n_bays = C.nearest_periodic(self.wavelength_cm, self.sleeper_spacing_m)
         track = dataclasses.replace(self.track_inputs(), n_bays=n_bays)
         return WearInputs(self.geometry_key(), C.MODEL_KINDS[self.model_kind], self.stress_stiffening,
-                          self.damping_percent / 100.0, self.speed_kmh / 3.6, self.wavelength_cm / 100.0,
+                          self.damping_percent / 100.0, self.speed_kmh / 3.6, wavelength_cm / 100.0,
                           self.amplitude_um * 1e-6, track, int(self.n_simulations), float(self.wear_factor))
+
+    def wear_wavelength_note(self) -> str:
+        """What the wear run does with the slider's wavelength ('' when it takes it as it is)."""
+        if abs(self.wear_wavelength_cm - self.wavelength_cm) < 1e-9:
+            return ""
+        return (f"The wear run takes {self.wear_wavelength_cm:.1f} cm: {self.wavelength_cm:.1f} cm does not fit a "
+                f"whole number of times on a cyclic track of at most {C.MAX_BAYS} bays of {self.sleeper_spacing_m:g} m "
+                "(the plots and the growth map use the slider's wavelength).")
 
     def paper_case(self) -> str | None:
         """The paper case (a key of CASES) the operating point is, or None."""

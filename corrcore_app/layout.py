@@ -34,9 +34,13 @@ def sidebar(state, speed, upload, case_buttons) -> list:
         pn.pane.Markdown("Upload a geometry (JSON, format of `corrcore/wheelset/geometry.py`):"), upload,
         pn.pane.Markdown("### Track"),
         _inputs(state, TRACK_INPUTS, throttled=True),
-        pn.widgets.IntInput.from_param(state.param.n_bays, disabled=True, sizing_mode="stretch_width"),
         pn.pane.Markdown("### Wear"),
         _inputs(state, ["n_simulations", "wear_factor"]),
+        pn.widgets.FloatInput.from_param(state.param.wear_wavelength_cm, disabled=True, sizing_mode="stretch_width"),
+        pn.widgets.IntInput.from_param(state.param.n_bays, disabled=True, sizing_mode="stretch_width"),
+        pn.pane.Markdown(pn.bind(lambda *_: state.wear_wavelength_note(), state.param.wear_wavelength_cm,
+                                 state.param.wavelength_cm), css_classes=["corrcore-wear-wavelength"],
+                         sizing_mode="stretch_width"),
     ]
 
 

@@ -323,14 +323,15 @@ class ExplorerState(ExplorerInputs):
         return True
 
     def _sync_bays(self) -> bool:
-        """n_bays: the roughness periodic on the cyclic track; False (reported) if impossible."""
+        """n_bays and wear_wavelength_cm of the wear run (compute.nearest_periodic: every wavelength of the
+        slider has one); False (reported) for a spacing that fits none."""
         try:
-            n_bays, _ = C.periodic_bays(self.wavelength_cm, self.sleeper_spacing_m)
+            wavelength_cm, n_bays = C.nearest_periodic(self.wavelength_cm, self.sleeper_spacing_m)
         except InputError as exc:
             self.report(exc)
             return False
         with param.edit_constant(self):
-            self.n_bays = n_bays
+            self.param.update(n_bays=n_bays, wear_wavelength_cm=wavelength_cm)
         return True
 
     @param.depends("wavelength_cm", watch=True)

@@ -105,13 +105,24 @@ def test_paper_case_presets(state):
     assert state.paper_case() is None
 
 
-def test_impossible_wavelength_shows_an_error_and_keeps_the_last_result(state):
-    track, bays = state.track_curves, state.n_bays
+def test_every_wavelength_works_and_the_wear_run_snaps_to_a_periodic_one(state):
+    """Every position of the wavelength slider (2 - 30 cm, 1 mm steps) is accepted: the plots take it as
+    it is; the wear run takes the nearest wavelength that its cyclic track (at most MAX_BAYS bays) holds a
+    whole number of times, and says so."""
     state.wavelength_cm = 13.7                    # needs 137 bays of 0.6 m
-    assert "cannot be made periodic" in state.error and "13.7" in state.error
-    assert state.n_bays == bays and state.track_curves is track
-    state.wavelength_cm = 12.0                    # fine again: the error goes away
-    assert state.error == ""
+    assert state.error == "" and state.excitation_hz == pytest.approx(state.speed_kmh / 3.6 / 0.137)
+    assert state.wear_wavelength_cm != 13.7 and abs(state.wear_wavelength_cm - 13.7) <= 0.3
+    n, k = C.periodic_bays(state.wear_wavelength_cm, 0.6)
+    assert state.n_bays == n <= C.MAX_BAYS and "takes" in state.wear_wavelength_note()
+    assert state.wear_inputs().wavelength_m == pytest.approx(state.wear_wavelength_cm / 100)
+    state.wavelength_cm = 12.0                    # periodic: taken as it is
+    assert state.wear_wavelength_cm == 12.0 and state.wear_wavelength_note() == ""
+    for mm in range(20, 301):
+        wavelength_cm, bays = C.nearest_periodic(mm / 10, 0.6)
+        n, k = C.periodic_bays(wavelength_cm, 0.6)
+        assert bays == n <= C.MAX_BAYS and abs(n * 0.6 - k * wavelength_cm / 100) < 1e-9
+        # measured on this grid: at most 0.5 cm away (at 24.5 cm) and 3.2 % (3.1 -> 3.2 cm)
+        assert abs(wavelength_cm - mm / 10) <= 0.5 + 1e-9 and abs(wavelength_cm / (mm / 10) - 1) <= 0.033
 
 
 def test_track_slider_updates_the_track_receptance(state):
@@ -298,9 +309,9 @@ def test_wear_panel_compares_the_two_paper_cases(state):
     assert "mean wear per passage B-F / B-B" in state.wear.growth_text
 
 
-def test_wear_run_refuses_a_non_periodic_roughness(state):
-    state.wavelength_cm = 13.7
-    assert asyncio.run(state.run_wear()) == [] and "cannot be made periodic" in state.error
+def test_wear_run_refuses_a_wheelset_at_rest(state):
+    state.speed_kmh = 0.0
+    assert asyncio.run(state.run_wear()) == [] and "speed = 0 km/h" in state.error
     assert state.wear.progress is None and not state.wear.running
 
 
