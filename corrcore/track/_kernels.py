@@ -170,8 +170,8 @@ def moving_load_loop(S, C, K, rail, load, dt, with_energy, q, v, a, out_u, out_v
 
 @njit(cache=True, nogil=True)
 def solve_batched(A, B, X):
-    """Solve A[i] X[i] = B[i] for a batch of small complex systems (Gaussian elimination with
-    partial pivoting), A (n_batch, n, n), B and X (n_batch, n, m). A and B are not modified.
+    """Solve A[i] X[i] = B[i] for a batch of small complex systems (:func:`solve_inplace` on a copy
+    of each), A (n_batch, n, n), B and X (n_batch, n, m). A and B are not modified.
 
     Used for the many 6 x 6 Bloch-wave and 18 x 18 sleeper systems of the receptance: a plain loop is
     faster than LAPACK on such tiny matrices and never waits on BLAS threads."""
@@ -185,33 +185,45 @@ def solve_batched(A, B, X):
                 M[i, j] = A[b, i, j]
             for j in range(m):
                 R[i, j] = B[b, i, j]
-        for c in range(n):
-            p = c
-            big = abs(M[c, c])
-            for r in range(c + 1, n):
-                if abs(M[r, c]) > big:
-                    big = abs(M[r, c])
-                    p = r
-            if p != c:
-                for j in range(n):
-                    M[c, j], M[p, j] = M[p, j], M[c, j]
-                for j in range(m):
-                    R[c, j], R[p, j] = R[p, j], R[c, j]
-            inv = 1.0 / M[c, c]
-            for r in range(c + 1, n):
-                fac = M[r, c] * inv
-                if fac != 0:
-                    for j in range(c + 1, n):
-                        M[r, j] -= fac * M[c, j]
-                    for j in range(m):
-                        R[r, j] -= fac * R[c, j]
-        for c in range(n - 1, -1, -1):
-            inv = 1.0 / M[c, c]
+        solve_inplace(M, R)
+        for i in range(n):
             for j in range(m):
-                s = R[c, j]
-                for k in range(c + 1, n):
-                    s -= M[c, k] * X[b, k, j]
-                X[b, c, j] = s * inv
+                X[b, i, j] = R[i, j]
+
+
+@njit(cache=True, nogil=True)
+def solve_inplace(M, R):
+    """Solve M X = R in place (R becomes X, M is overwritten) by Gaussian elimination with partial
+    pivoting on the 1-norm |Re| + |Im| (no hypot); M (n, n), R (n, m), complex."""
+    n, m = R.shape
+    for c in range(n):
+        p = c
+        big = abs(M[c, c].real) + abs(M[c, c].imag)
+        for r in range(c + 1, n):
+            v = abs(M[r, c].real) + abs(M[r, c].imag)
+            if v > big:
+                big = v
+                p = r
+        if p != c:
+            for j in range(n):
+                M[c, j], M[p, j] = M[p, j], M[c, j]
+            for j in range(m):
+                R[c, j], R[p, j] = R[p, j], R[c, j]
+        inv = 1.0 / M[c, c]
+        for r in range(c + 1, n):
+            fac = M[r, c] * inv
+            if fac != 0:
+                for j in range(c + 1, n):
+                    M[r, j] -= fac * M[c, j]
+                for j in range(m):
+                    R[r, j] -= fac * R[c, j]
+    for c in range(n - 1, -1, -1):
+        inv = 1.0 / M[c, c]
+        for j in range(m):
+            s = R[c, j]
+            for k in range(c + 1, n):
+                s -= M[c, k] * R[k, j]
+            R[c, j] = s * inv
 
 
 # ---- infinite periodic track (corrcore.track.infinite) ----------------------------------------------
@@ -243,40 +255,6 @@ def rail_dispersion_many(par, branch, k, w2, wt):
     """rail_dispersion at every wavenumber of k (rad/m); fills w2 and wt."""
     for i in range(k.size):
         w2[i], wt[i] = rail_dispersion(par, branch, k[i])
-
-
-@njit(cache=True, nogil=True)
-def _solve_inplace(M, R):
-    """Solve M X = R in place (R becomes X) by Gaussian elimination with partial pivoting."""
-    n, m = R.shape
-    for c in range(n):
-        p = c
-        big = abs(M[c, c].real) + abs(M[c, c].imag)         # 1-norm pivoting: no hypot
-        for r in range(c + 1, n):
-            v = abs(M[r, c].real) + abs(M[r, c].imag)
-            if v > big:
-                big = v
-                p = r
-        if p != c:
-            for j in range(n):
-                M[c, j], M[p, j] = M[p, j], M[c, j]
-            for j in range(m):
-                R[c, j], R[p, j] = R[p, j], R[c, j]
-        inv = 1.0 / M[c, c]
-        for r in range(c + 1, n):
-            fac = M[r, c] * inv
-            if fac != 0:
-                for j in range(c + 1, n):
-                    M[r, j] -= fac * M[c, j]
-                for j in range(m):
-                    R[r, j] -= fac * R[c, j]
-    for c in range(n - 1, -1, -1):
-        inv = 1.0 / M[c, c]
-        for j in range(m):
-            s = R[c, j]
-            for k in range(c + 1, n):
-                s -= M[c, k] * R[k, j]
-            R[c, j] = s * inv
 
 
 class UnitCell(NamedTuple):
@@ -434,7 +412,7 @@ def bloch_cell(cell, frequencies, points, fidx, mu, out):
                 for k in range(3):
                     acc += Kb[r, k] * g[k, s]
                 R[ri + r, s] = acc
-        _solve_inplace(A, R)                                  # R = delta
+        solve_inplace(A, R)                                  # R = delta
         # ---- H = t - h Z delta + alpha (delta + G Z delta - g), output rail rows only
         res = 0.0j
         for s in range(2):
