@@ -8,33 +8,8 @@ map run in threads.
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 from numba import njit
-
-
-class HillArrays(NamedTuple):
-    """The cyclic track's arrays for :func:`track_hill` (corrcore.growth.moving_track.MovingTrack)."""
-
-    n_bays: int
-    length: float
-    p_max: int
-    p: np.ndarray
-    w2: np.ndarray
-    cd: np.ndarray
-    foot: np.ndarray
-    FR: np.ndarray
-    RF: np.ndarray
-    RR: np.ndarray
-    p_start: np.ndarray
-    p_rows: np.ndarray
-    blocks: np.ndarray
-    block_start: np.ndarray
-    poles: np.ndarray
-    residues: np.ndarray
-    kp: np.ndarray
-    cp: np.ndarray
 
 
 @njit(cache=True, nogil=True)
@@ -90,7 +65,8 @@ def track_hill(omega, speed, M, band, p_pad, n_max, n_par, arrays, out):
     else 0. residues (n_par, n_pole, 6): the sleeper seat receptance entries (00, 11, 22, 01, 02, 12).
     Coordinates with |p| > p_pad keep their direct (free-rail) term and their share of the block's
     seat receptance but not the pad term of their own sideband (p_pad >= P: exact).
-    ``arrays``: a HillArrays; n_max the largest |n| of the sum."""
+    ``arrays``: the cyclic track's corrcore.growth.moving_track.MovingTrack; n_max the largest |n| of
+    the sum."""
     N, length, P = arrays.n_bays, arrays.length, arrays.p_max
     w2, cd, foot, FR, RF, RR = arrays.w2, arrays.cd, arrays.foot, arrays.FR, arrays.RF, arrays.RR
     p_start, p_rows, blocks, block_start = arrays.p_start, arrays.p_rows, arrays.blocks, arrays.block_start

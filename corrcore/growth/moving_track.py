@@ -36,8 +36,7 @@ in series with Hertz, as in the time simulation (:mod:`corrcore.growth.model`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,9 +50,10 @@ OUTPUTS = ("u_n", "u_t2", "v_x", "v_t2", "omega_n")
 INPUTS = ("f_x", "f_n", "f_t2", "m_n")
 
 
-@dataclass(frozen=True)
-class MovingTrack:
+class MovingTrack(NamedTuple):
     """Precomputed arrays of the cyclic track for (1)-(2); two parity problems (0: even, 1: odd).
+    A NamedTuple, immutable, that the numba kernel :func:`corrcore.growth._kernels.track_hill`
+    takes as it is.
 
     Rail coordinates (one rail, complex), sorted by p: p (nc,), w2 = w_c^2, cd = 2 zeta_c w_c,
     foot (nc, 3) = sqrt(N) x the seat rows (vertical, lateral at the foot, twist), rho (nc, 4) the
@@ -85,14 +85,6 @@ class MovingTrack:
     FR: np.ndarray
     RF: np.ndarray
     RR: np.ndarray
-
-    @cached_property
-    def kernel_arrays(self):
-        """The arrays as the numba kernel's HillArrays (built once)."""
-        from corrcore.growth._kernels import HillArrays
-        return HillArrays(int(self.n_bays), float(self.length), int(self.p_max), self.p, self.w2, self.cd, self.foot,
-                          self.FR, self.RF, self.RR, self.p_start, self.p_rows, self.blocks, self.block_start,
-                          self.poles, self.residues, self.kp, self.cp)
 
     @property
     def n_coordinates(self) -> int:
@@ -215,7 +207,7 @@ def build_moving_track(track, frames, h_head: float, h_c: float) -> MovingTrack:
     rho = np.ascontiguousarray([c[4] for c in coords])
     nonzero = np.abs(rho) > 0
     p_rows = np.array([int(not nonzero[p == q][:, [0, 3]].any()) for q in range(-P, P + 1)], np.int64)
-    return MovingTrack(N, float(track.length), float(track.spacing), P, p,
+    return MovingTrack(int(N), float(track.length), float(track.spacing), P, p,
                        np.array([c[1] for c in coords]), np.array([c[2] for c in coords]), foot, rho,
                        p_start, p_rows, order, block_start, poles, residues, np.asarray(kp, float),
                        np.asarray(cp, float),
@@ -252,7 +244,7 @@ def hill(mt: MovingTrack, speed: float, omega, sidebands: int, parities: int = 2
     band = 2 * sidebands if band is None else int(band)
     p_pad = mt.p_max if p_pad is None else int(p_pad)
     track_hill(omega, float(speed), int(sidebands), band, p_pad, mt.n_range(sidebands), int(parities),
-               mt.kernel_arrays, acc)
+               mt, acc)
     out = np.empty((parities, omega.size, K, K, N_OUT, N_IN), complex)
     D, V = acc[..., 0, :, :], 1j * acc[..., 1, :, :]
     out[..., 0, :], out[..., 1, :], out[..., 2, :] = D[..., 1, :], D[..., 2, :], V[..., 0, :]
