@@ -38,6 +38,8 @@ NEWTON_CALLS = 12   # FASTSIM calls of the Newton / Broyden creep solve before t
 BRACKET_SWEEPS = 6  # component sweeps of the bracketed creep solve ...
 BRACKET_CALLS = 16  # ... and FASTSIM calls per component and sweep
 MAX_CREEP_CALLS = NEWTON_CALLS + BRACKET_SWEEPS * 2 * BRACKET_CALLS
+NO_CALL = (0.0,) * 10
+"""What :func:`creep_call` returns, (n, a, b, fx, fy, mz, xi, eta, w1, w2), before a solve's first call."""
 
 
 @njit(cache=True, nogil=True)
@@ -111,15 +113,7 @@ def creep_forces(creep, h, mobility, speed, delta, law, memory, fields):
     if size > bound:                     # inside the traction bound |F| <= mu N
         F1 *= bound / size
         F2 *= bound / size
-    a = 0.0
-    b = 0.0
-    fx = 0.0
-    fy = 0.0
-    mz = 0.0
-    xi = 0.0
-    eta = 0.0
-    w1 = 0.0
-    w2 = 0.0
+    n_out, a, b, fx, fy, mz, xi, eta, w1, w2 = NO_CALL
     w1o = 0.0
     w2o = 0.0
     f1o = 0.0
@@ -206,14 +200,7 @@ def creep_forces_bracketed(F1, F2, bound, creep, h, mobility, f_last, speed, del
     of the last call (at the returned F)."""
     B = 1.01 * bound + 1.0
     calls = 0
-    n = 0.0
-    a = 0.0
-    b = 0.0
-    fx = 0.0
-    fy = 0.0
-    mz = 0.0
-    xi = 0.0
-    eta = 0.0
+    n, a, b, fx, fy, mz, xi, eta, w1, w2 = NO_CALL
     for _sweep in range(BRACKET_SWEEPS):
         for i in (1, 0):
             lo = -B
