@@ -41,16 +41,6 @@ def _cold_seconds(empty_numba_cache: bool) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def _cpu_best_of(func, repeat: int) -> float:
-    """Smallest CPU time (s) of this thread over ``repeat`` calls of ``func()``."""
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.thread_time()
-        func()
-        best = min(best, time.thread_time() - t0)
-    return best
-
-
 @njit(cache=True)
 def _repeat_track(track, q, v, m):
     from_kernel = np.zeros(q.size)
@@ -120,7 +110,7 @@ def run():
     t_pass = best_of(lambda: record_passage(st), 3)
     yield "one passage of simulation 1, rotating flexible, after JIT (forces + wear)", t_pass, "s"
     yield "same, CPU time of the thread (what the load of other processes does not add)", \
-        _cpu_best_of(lambda: record_passage(st), 3), "s"
+        best_of(lambda: record_passage(st), 3, clock=time.thread_time), "s"
     t_nowear = best_of(lambda: st.run(n, record_every=n), 2)
     yield "one passage without recording / wear (time loop only)", t_nowear, "s"
     yield "time step, all included", t_pass / n * 1e6, "us"
