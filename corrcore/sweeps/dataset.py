@@ -164,7 +164,7 @@ def resume(path, spec: SweepSpec):
             theirs = json.loads(ds.attrs["inputs"])
         except ValueError:
             theirs = {}
-        mine = spec.to_dict()
+        mine = json.loads(spec.to_json())
         differ = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k)) or ["the input hash"]
         raise InputError(f"--out = {path!r} holds a sweep of other inputs (differing: {', '.join(differ)}): "
                          "rerun with the same inputs to resume it, or choose another --out")
