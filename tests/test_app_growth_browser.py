@@ -1,0 +1,87 @@
+"""End-to-end: the growth-rate map card of the served page in headless Chromium.
+
+The map is drawn (a HoloViews image whose data source carries growth, phase and frequency for the
+hover), a click on it sets the speed and wavelength sliders, and a changed railpad stiffness redraws
+it. Times are printed (benchmarks/bench_app.py measures them), not asserted.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import time
+
+import pytest
+from _app_server import ARTIFACTS, AppServer, browser_missing_reason, launch_browser
+
+pytestmark = pytest.mark.browser
+
+JS_MAP = """() => [...Bokeh.documents[0].all_models].find(m => m.data !== undefined && m.data.phase_deg !== undefined
+                                                         && m.data.image !== undefined)"""
+JS_SLIDER = """(title) => [...Bokeh.documents[0].all_models].find(m => m.title === title).value"""
+JS_SET = """([title, value]) => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === title);
+                                 s.value = value; s.value_throttled = value; }"""
+JS_MAP_VERSION = f"""() => {{ const m = ({JS_MAP})(); if (!m) return null;
+                             const g = m.data.image[0]; return Array.from(g.slice(0, 400)).join(','); }}"""
+
+
+@pytest.fixture(scope="module")
+def page():
+    reason = browser_missing_reason()
+    if reason:
+        if os.environ.get("CORRCORE_REQUIRE_BROWSER") == "1":
+            pytest.fail(f"browser tests required (CORRCORE_REQUIRE_BROWSER=1) but {reason}")
+        pytest.skip(reason)
+    from playwright.sync_api import sync_playwright
+    ARTIFACTS.mkdir(exist_ok=True)
+    server = AppServer()
+    try:
+        with sync_playwright() as pw:
+            browser = launch_browser(pw)
+            page = browser.new_page(viewport={"width": 1400, "height": 1000})
+            errors = []
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.goto(server.url)
+            page.get_by_text("Fastest growth on the map").first.wait_for(timeout=120000)
+            page.locator(".corrcore-growth-map").first.scroll_into_view_if_needed()
+            yield page, errors, server
+            browser.close()
+    finally:
+        server.stop()
+
+
+def test_the_map_is_drawn_with_its_hover_data(page):
+    page, errors, server = page
+    page.wait_for_function(f"() => ({JS_MAP})() !== undefined", timeout=30000)
+    shape = page.evaluate(f"() => {{ const m = ({JS_MAP})(); return [m.data.image[0].length, "
+                          "m.data.frequency_hz[0].length]; }")
+    assert shape[0] == shape[1] > 0
+    time.sleep(1.0)
+    page.screenshot(path=str(ARTIFACTS / "app-growth-map.png"))
+    assert errors == [], f"page errors: {errors}"
+    assert [line for line in server.output if "Traceback" in line] == []
+
+
+def test_a_click_on_the_map_sets_speed_and_wavelength(page):
+    page, errors, server = page
+    box = page.locator(".corrcore-growth-map").first.bounding_box()
+    before = page.evaluate(JS_SLIDER, "Speed V (km/h)"), page.evaluate(JS_SLIDER, "Roughness wavelength (cm)")
+    page.mouse.click(box["x"] + 0.45 * box["width"], box["y"] + 0.55 * box["height"])
+    page.wait_for_function(f"() => ({JS_SLIDER})('Speed V (km/h)') !== {before[0]}", timeout=20000)
+    speed = page.evaluate(JS_SLIDER, "Speed V (km/h)")
+    wavelength = page.evaluate(JS_SLIDER, "Roughness wavelength (cm)")
+    assert 10 <= speed <= 300 and 3 <= wavelength <= 30 and (speed, wavelength) != before
+    assert speed == round(speed) and wavelength == pytest.approx(round(wavelength, 1))
+    summary = page.get_by_text(re.compile(rf"At {speed:.0f} km/h and {wavelength:.2f} cm"))
+    summary.first.wait_for(timeout=30000)
+    assert [line for line in server.output if "Traceback" in line] == []
+
+
+def test_the_map_follows_the_railpad_stiffness(page):
+    page, errors, server = page
+    version = page.evaluate(JS_MAP_VERSION)
+    t0 = time.perf_counter()
+    page.evaluate(JS_SET, ["Railpad stiffness (MN/m)", 1000])
+    page.wait_for_function(f"() => ({JS_MAP_VERSION})() !== {version!r}", timeout=60000)
+    print(f"railpad stiffness to a redrawn growth map: {time.perf_counter() - t0:.2f} s")
+    page.screenshot(path=str(ARTIFACTS / "app-growth-map-pad-1000.png"))
