@@ -2,7 +2,7 @@
 
 F = f(w(F)): the creep forces F (longitudinal, lateral; on the wheel) are FASTSIM's f at the creep
 velocity w = s + h M (F - F_last) (:func:`creep_forces`, called by
-:func:`corrcore.simulation._kernels.contact_forces`): Newton with a Broyden-updated Jacobian, and
+:func:`corrcore.simulation._contact_kernels.contact_forces`): Newton with a Broyden-updated Jacobian, and
 where that does not converge a bracketed solve (:func:`creep_forces_bracketed`).
 """
 
