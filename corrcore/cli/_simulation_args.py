@@ -28,6 +28,9 @@ def add_case_arguments(p) -> None:
     p.add_argument("--journal-mass", default="0", metavar="KG",
                    help="mass lumped on each journal, kg [0, 1e5], or 'table2' (616 kg: Table 2's 2700 kg, "
                         "but it detunes the B-F and B-B crossings); default 0")
+    p.add_argument("--params", metavar="FILE", help="track parameters as JSON (TrackParameters.save format; "
+                   "missing entries keep the Table 1 values), as the other sub-commands")
+    p.add_argument("--geometry", metavar="FILE", help="wheelset geometry JSON file (default: the paper wheelset)")
     p.add_argument("--out", metavar="FILE.npz", help="also save the full result as .npz")
     p.add_argument("--json", action="store_true", help="print JSON (arrays in SI)")
 
@@ -52,14 +55,12 @@ def case_from_args(args):
     from corrcore.simulation.integrator import MAX_COUPLED_BAYS
     from corrcore.simulation.parameters import MAX_LEAD_IN, SimulationParameters
     from corrcore.simulation.roughness import MAX_AMPLITUDE, MIN_BAYS, periodic_bays, sinusoid
-    from corrcore.track import table1
-
     v = check_range("--speed-kmh", args.speed_kmh, 0.0, 540.0, low_open=True, unit="km/h")
     lam = check_range("--wavelength-m", args.wavelength_m, 0.0, None, low_open=True, unit="m")
     amp = check_range("--amplitude-m", args.amplitude_m, 0.0, MAX_AMPLITUDE, unit="m")
     if args.model not in MODEL_KINDS:
         raise InputError(f"--model = {args.model!r} is not a wheelset model: use one of {', '.join(MODEL_KINDS)}")
-    spacing = table1().sleeper.spacing
+    spacing = track_parameters(args).sleeper.spacing
     if args.bays is None:
         bays = periodic_bays(lam, spacing)
     else:
@@ -79,9 +80,36 @@ def case_from_args(args):
     jm = str(args.journal_mass).strip().lower()
     extra["journal_mass"] = "table2" if jm == "table2" else check_range("--journal-mass", _number(jm, "--journal-mass"),
                                                                          0.0, 1e5, unit="kg")
-    params = SimulationParameters(speed=v * KMH, wheelset_model=args.model, lead_in=lead, **extra)
+    params = SimulationParameters(speed=v * KMH, wheelset_model=args.model, lead_in=lead,
+                                  friction=track_parameters(args).friction_coefficient, **extra)
     profile = sinusoid(length, lam, amp, dx=params.wear_dx)
     return params, profile
+
+
+def track_parameters(args):
+    """TrackParameters of ``--params`` (a checked JSON file), or Table 1's."""
+    from corrcore.track import TrackParameters
+    path = getattr(args, "params", None)
+    return TrackParameters.load(path) if path else TrackParameters()
+
+
+def models_from_args(args, params, profile):
+    """(wheelset model, track) for ``simulate`` / ``evolve`` from ``--geometry`` and ``--params``; None for
+    each left to the defaults (the paper wheelset, Table 1). The model's cost is checked before it is
+    built (docs/limits.md); the track is the ring of the profile's length."""
+    model = track = None
+    if getattr(args, "geometry", None):
+        from corrcore.wheelset import DEFAULT_ELEMENT_SIZE, DEFAULT_F_MAX_HZ, cached_model, load_geometry
+        from corrcore.wheelset.build import estimate_build
+        geometry = load_geometry(args.geometry)
+        estimate_build(geometry, DEFAULT_ELEMENT_SIZE, DEFAULT_F_MAX_HZ, names=("element size", "f_max"))
+        model = cached_model(geometry, DEFAULT_ELEMENT_SIZE, DEFAULT_F_MAX_HZ)
+    if getattr(args, "params", None):
+        from corrcore.track import build_track
+        tp = track_parameters(args)
+        n_bays = int(round(profile.length / tp.sleeper.spacing))
+        track = build_track(tp.replace(n_bays=n_bays, rail_max_frequency_hz=params.rail_max_frequency_hz))
+    return model, track
 
 
 def _number(text: str, name: str) -> float:

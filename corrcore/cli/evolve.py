@@ -20,7 +20,7 @@ import signal
 import sys
 import threading
 
-from corrcore.cli._simulation_args import add_case_arguments, case_from_args
+from corrcore.cli._simulation_args import add_case_arguments, case_from_args, models_from_args
 from corrcore.errors import InputError, check_range
 
 
@@ -29,6 +29,7 @@ def run(args) -> dict:
     from corrcore.simulation.paper_cases import growth_figures
 
     params, profile = case_from_args(args)
+    models = models_from_args(args, params, profile)
     k = check_range("--simulations", args.simulations, 1, 100000)
     f = check_range("--factor", args.factor, 0.0, 1e7, low_open=True)
     if args.resume and not args.out:
@@ -37,7 +38,7 @@ def run(args) -> dict:
     previous = signal.signal(signal.SIGINT, lambda *_: stop.set())   # finish the current simulation
     try:
         result = evolve(params, profile, int(k), f, progress=terminal_progress(), save_path=args.out,
-                        resume=args.resume, cancel=stop)
+                        resume=args.resume, cancel=stop, wheelset_model=models[0], track=models[1])
     finally:
         signal.signal(signal.SIGINT, previous)
     if result.cancelled:                     # Ctrl-C: the checkpoint holds every finished simulation

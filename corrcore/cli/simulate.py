@@ -13,14 +13,14 @@ contact is reported (fraction of samples, largest gap) and warned about on stder
 
 from __future__ import annotations
 
-from corrcore.cli._simulation_args import add_case_arguments, case_from_args
+from corrcore.cli._simulation_args import add_case_arguments, case_from_args, models_from_args
 
 
 def run(args) -> dict:
     from corrcore.simulation.wear_passage import simulate
 
     params, profile = case_from_args(args)
-    result = simulate(params, profile)
+    result = simulate(params, profile, *models_from_args(args, params, profile))
     if args.out:
         result.save(args.out)
     warn_contact_loss(result.summary())
