@@ -1,6 +1,7 @@
-"""Shape of the code (STYLE rules 7 and 9): no function in corrcore/ or corrcore_app/ takes more than
-16 parameters (kernel arguments go in NamedTuples grouped by lifetime, as corrcore.simulation.arrays),
-and no module is longer than 450 lines."""
+"""Shape of the code (STYLE rules 5, 7 and 9): no function in corrcore/ or corrcore_app/ takes more
+than 16 parameters (kernel arguments go in NamedTuples grouped by lifetime, as corrcore.simulation.arrays),
+no module is longer than 450 lines, and every numba kernel is cached and releases the GIL
+(``@njit(cache=True, nogil=True)``: the app's and the sweeps' worker threads run them in parallel)."""
 
 from __future__ import annotations
 
@@ -50,3 +51,32 @@ def test_no_function_takes_more_than_16_parameters(path):
 def test_no_module_is_longer_than_450_lines(path):
     lines = len(path.read_text(encoding="utf-8").splitlines())
     assert lines <= MAX_LINES, f"{path.relative_to(ROOT)}: {lines} lines"
+
+
+def _njit_decorators(tree):
+    """(function name, decorator call) of every ``@njit(...)`` / ``@nb.njit(...)`` / ``@numba.njit(...)``
+    and bare ``@njit``."""
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for dec in node.decorator_list:
+                target = dec.func if isinstance(dec, ast.Call) else dec
+                name = target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", "")
+                if name in ("njit", "jit"):
+                    yield node.name, dec
+
+
+def test_njit_decorators_are_found():
+    tree = ast.parse("@nb.njit(cache=True)\ndef f(): pass\n@njit\ndef g(): pass")
+    assert [name for name, _ in _njit_decorators(tree)] == ["f", "g"]
+
+
+@pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_kernel_is_cached_and_releases_the_gil(path):
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    missing = []
+    for name, dec in _njit_decorators(tree):
+        options = {k.arg: k.value for k in dec.keywords} if isinstance(dec, ast.Call) else {}
+        if not all(isinstance(options.get(k), ast.Constant) and options[k].value is True
+                   for k in ("cache", "nogil")):
+            missing.append(name)
+    assert not missing, f"{path.relative_to(ROOT)}: without cache=True, nogil=True: {', '.join(missing)}"

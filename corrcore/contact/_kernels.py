@@ -4,7 +4,8 @@ Only float64 arrays and scalars in and out, grouped in the NamedTuples below (nu
 swapped argument fails by name); FASTSIM allocates nothing, the wear deposit two scratch vectors of
 a few entries per call. The Python wrappers in
 :mod:`~corrcore.contact.hertz`, :mod:`~corrcore.contact.fastsim` and :mod:`~corrcore.contact.wear`
-validate inputs and allocate; a time integrator written with numba can call these directly.
+validate inputs and allocate; a time integrator written with numba can call these directly. Every
+kernel releases the GIL (nogil): the contacts of independent runs evaluate in parallel threads.
 
 Conventions (see :mod:`corrcore.contact.fastsim`): x rolling direction (the patch moves towards +x,
 the leading edge is x = +a(y)), y lateral, z up; creepages xi, eta (dimensionless) and spin phi (1/m)
@@ -75,7 +76,7 @@ class RailMesh(NamedTuple):
     k_over_h: float
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def hertz_normal_force(penetration, c_force):
     """N = c_force delta^(3/2) for delta > 0, else 0 (no tension). N."""
     if penetration <= 0.0:
@@ -83,7 +84,7 @@ def hertz_normal_force(penetration, c_force):
     return c_force * penetration * math.sqrt(penetration)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def hertz_stiffness(penetration, c_force):
     """dN/d delta = 3/2 c_force delta^(1/2), N/m (0 without contact): for implicit integrators."""
     if penetration <= 0.0:
@@ -91,7 +92,7 @@ def hertz_stiffness(penetration, c_force):
     return 1.5 * c_force * math.sqrt(penetration)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def hertz_penetration(normal_force, c_force):
     """Inverse law delta = (N / c_force)^(2/3), m; 0 for N <= 0."""
     if normal_force <= 0.0:
@@ -99,7 +100,7 @@ def hertz_penetration(normal_force, c_force):
     return (normal_force / c_force) ** (2.0 / 3.0)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def hertz_semi_axes(normal_force, c_a, c_b):
     """(a, b) = (c_a, c_b) N^(1/3), m; (0, 0) for N <= 0."""
     if normal_force <= 0.0:
@@ -108,7 +109,7 @@ def hertz_semi_axes(normal_force, c_a, c_b):
     return c_a * s, c_b * s
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def fastsim_kernel(patch, xi, eta, phi, bound, fields):
     """Kalker's FASTSIM (VSD 11, 1982) on the ellipse of ``patch`` (a Patch) at the creepages xi, eta
     (dimensionless) and spin phi (1/m) under the TractionBound ``bound``; fills the (ny, nx)
@@ -220,7 +221,7 @@ def fastsim_kernel(patch, xi, eta, phi, bound, fields):
     return fx, fy, mz
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def flexibilities(a, b, c11, c22, c23, shear_modulus):
     """Kalker's FASTSIM flexibilities (m/Pa): L1 = 8a/(3 C11 G), L2 = 8a/(3 C22 G), L3 = pi a sqrt(a/b)/(4 C23 G)."""
     g = shear_modulus
@@ -228,7 +229,7 @@ def flexibilities(a, b, c11, c22, c23, shear_modulus):
             math.pi * a * math.sqrt(a / b) / (4.0 * c23 * g))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def contact_step(penetration, xi, eta, phi, constants, x, y, area, px, py, pz, sx, sy):
     """Hertz + FASTSIM for one wheel at one time step: returns (N, a, b, Fx, Fy, Mz) in N, m, N m.
 
@@ -247,7 +248,7 @@ def contact_step(penetration, xi, eta, phi, constants, x, y, area, px, py, pz, s
     return n, a, b, fx, fy, mz
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _hat_integral(t):
     """Integral of the unit hat function max(0, 1 - |u|) from -inf to t."""
     if t <= -1.0:
@@ -259,7 +260,7 @@ def _hat_integral(t):
     return 1.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _hat_share(lo, hi, node, lim_lo, lim_hi):
     """int of the unit hat of ``node`` over [lo, hi] clipped to [lim_lo, lim_hi], over (hi - lo)."""
     a = max(lo, lim_lo)
@@ -269,7 +270,7 @@ def _hat_share(lo, hi, node, lim_lo, lim_hi):
     return (_hat_integral(b - node) - _hat_integral(a - node)) / (hi - lo)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def archard_deposit(mesh, x_patch, y_patch, b, fields, speed, dt):
     """Add Archard wear of one patch over dt (s) to the nodes of the RailMesh ``mesh``, conserving the
     worn volume: the patch centred at (x_patch, y_patch) on the rail (m), of lateral semi-axis b (m),
