@@ -136,15 +136,19 @@ def run_sweep(spec: SweepSpec, out, client, *, progress=None, checkpoint_seconds
     if ds is None:
         ds = empty_dataset(spec, checked)
     todo = pending_points(ds, spec)
-    write(ds, out)
     if not todo:
+        write(ds, out)
         return ds
-    # each task carries its one-point spec (a few kB), not the grid; no scattered data that a lost worker
-    # could take with it
-    futures = {client.submit(point, spec.point(i, j, k), pure=False): (i, j, k) for i, j, k in todo}
+    # the costliest points first (estimated time steps), so that the last tasks are short and no worker
+    # waits long for the others at the end; each task carries its one-point spec (a few kB), not the
+    # grid, and there is no scattered data that a lost worker could take with it
+    steps = checked["steps"]
+    todo.sort(key=lambda p: -steps[p])
+    futures = dict(zip(client.map(point, [spec.point(*p) for p in todo], pure=False), todo))
     done = failed = 0
-    last_write = time.perf_counter()
     try:
+        write(ds, out)                      # the inputs are on disk while the first points run
+        last_write = time.perf_counter()
         for future in as_completed(futures):
             i, j, k = futures[future]
             try:
