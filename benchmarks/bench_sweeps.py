@@ -47,6 +47,29 @@ print(json.dumps({"total": total, "seconds": seconds, "first_point": warm_s, "rs
 """
 
 
+_ONE_POINT = r"""
+import dataclasses, json, resource, sys, time
+def rss_mb():
+    with open("/proc/self/status") as fh:
+        return next(int(l.split()[1]) for l in fh if l.startswith("VmRSS")) / 1024
+from corrcore.sweeps import SweepSpec, compute_point
+spec = SweepSpec.from_json(sys.argv[1])
+# kernels and the wheelset model loaded by a short point on the smallest ring (8 bays, no lead-in)
+compute_point(dataclasses.replace(spec, wavelengths=(0.05,), bays=8, lead_in=0.0))
+before = rss_mb()
+out = compute_point(spec)
+print(json.dumps({"seconds": out["seconds"], "rss_before_mb": before, "error": out["error"],
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def _one_point(spec) -> dict:
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    out = subprocess.run([sys.executable, "-c", _ONE_POINT, spec.to_json()], capture_output=True, text=True, env=env,
+                         check=True)
+    return json.loads(out.stdout)
+
+
 def _spec():
     from corrcore.sweeps import SweepSpec
     from corrcore.track import TrackParameters
@@ -146,4 +169,12 @@ def run(repeat: int = 2):
     yield "idle gap between consecutive tasks on a worker, max", 1e3 * max(gaps), "ms"
     yield f"scheduler overhead per trivial task, {TRIVIAL_TASKS} at once (target < 50 ms)", bulk, "ms"
     yield "round trip of one trivial task (submit, run, result)", single, "ms"
+    import dataclasses
+    for bays, lam in ((8, 0.05), (40, 0.1)):
+        one = _one_point(dataclasses.replace(spec, speeds=(200 / 3.6,), wavelengths=(lam,), bays=bays))
+        yield f"one point on a {bays}-bay ring (200 km/h, {lam} m, 1 ring of lead-in + 1 passage): time", \
+            one["seconds"], "s"
+        yield f"one point on a {bays}-bay ring: process memory before it (after a short 8-bay point)", \
+            one["rss_before_mb"], "MB"
+        yield f"one point on a {bays}-bay ring: peak process memory", one["peak_mb"], "MB"
     yield "load average at end, 1 min", os.getloadavg()[0], "on 2 cores"
