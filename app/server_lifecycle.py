@@ -1,9 +1,10 @@
 """Process-wide hooks of the ``panel serve app`` directory app.
 
 Each browser session starts its own Viser 3D server (corrcore_app.viewer3d.open_hub) and stops it
-when the session ends; here the server announces where they listen, builds the paper wheelset in
-the background (a child process, corrcore_app.builds) if it is not in the model cache yet, so the
-first page does not wait for it, and stops any 3D server left at the end.
+when the session ends; here the server announces where they listen, starts the app's Dask client
+(corrcore_app.dask_engine: a local cluster on loopback, or $CORRCORE_DASK_SCHEDULER) and builds the
+paper wheelset on it if it is not in the model cache yet, both in the background so the first page
+does not wait for them; at exit it stops any 3D server left and closes the client and its cluster.
 """
 
 import _path  # noqa: F401  (corrcore_app importable from a plain checkout)
@@ -11,12 +12,18 @@ import _path  # noqa: F401  (corrcore_app importable from a plain checkout)
 
 def _warm_up():
     import logging
+    import time
 
-    from corrcore_app import compute
+    from corrcore_app import compute, dask_engine
+    log = logging.getLogger("corrcore_app")
     try:
+        t0 = time.perf_counter()
+        client = dask_engine.client()
+        log.info("Dask client of the app started in %.1f s; dashboard %s", time.perf_counter() - t0,
+                 client.dashboard_link)
         compute.wheelset_model("paper")
     except Exception:       # the first page reports it again
-        logging.getLogger("corrcore_app").exception("building the paper wheelset at start-up failed")
+        log.exception("starting the Dask client or building the paper wheelset at start-up failed")
 
 
 def on_server_loaded(server_context):
@@ -28,5 +35,7 @@ def on_server_loaded(server_context):
 
 
 def on_server_unloaded(server_context):
+    from corrcore_app.dask_engine import shutdown
     from corrcore_app.viewer3d import stop_all_hubs
     stop_all_hubs()
+    shutdown()

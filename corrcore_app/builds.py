@@ -1,44 +1,58 @@
-"""New wheelset models for the app: built in a child process with limits, handed over by the model cache.
+"""New wheelset models for the app: built as a Dask task with memory and time limits.
 
-A geometry the app has not seen (an upload, or a preset not yet in the cache) is built by the
-``"build"`` job of :mod:`corrcore_app.jobs`, under a memory limit (address space,
-``$CORRCORE_APP_BUILD_MEMORY_MB``, default :data:`DEFAULT_MEMORY_MB`) and a time limit
-(``$CORRCORE_APP_BUILD_SECONDS``, default :data:`DEFAULT_SECONDS`). The child writes the model into
-the model cache (:mod:`corrcore.wheelset.cache`: ``.npz`` arrays and JSON, read without pickle) and
-the server loads it from there, so the server process never builds and never unpickles a model.
-With ``CORRCORE_CACHE_DIR=off`` a private temporary folder of this process does the hand-over.
+A geometry the app has not seen (an upload, or a preset not yet in the model cache) is built by
+:func:`build_task` on the app's Dask client (:mod:`corrcore_app.dask_engine`), under two limits:
+
+- memory: while the build runs, the worker's address space may grow by at most
+  ``$CORRCORE_APP_BUILD_MEMORY_MB`` (default :data:`DEFAULT_MEMORY_MB`): a soft ``RLIMIT_AS`` set
+  for the build and put back after it, so the allocation that would pass it fails there with
+  MemoryError and the worker lives on;
+- time: ``$CORRCORE_APP_BUILD_SECONDS`` (default :data:`DEFAULT_SECONDS`) of wall clock; then the
+  task is cancelled and its worker restarted (:func:`corrcore_app.dask_engine.cancel`).
+
+The worker writes the model into the model cache (:mod:`corrcore.wheelset.cache`: ``.npz`` arrays
+and JSON, read without pickle; the local cluster's workers use the server's cache folder) and sends
+it back as the task's result; the server process never builds a model. With
+``CORRCORE_CACHE_DIR=off`` a private temporary folder of this process is the local workers' cache.
 
 The sizes the core refuses (``corrcore.wheelset.build.estimate_build``) are refused here before any
-process starts. At most :data:`MAX_CONCURRENT` builds run at once; two sessions asking for the same
+task starts. The workers bound how many builds run at once; two sessions asking for the same
 geometry share one build. Panel-free.
 """
 
 from __future__ import annotations
 
 import atexit
+import dataclasses
 import os
 import pathlib
 import shutil
 import tempfile
 import threading
 
-from corrcore_app.jobs import JobError, JobLimits, run_job
-
 DEFAULT_MEMORY_MB = 4096
-"""Address space of a build (MiB). The paper wheelset at the app's h = 20 mm peaks at 0.8 GB of address
-space (0.3 GB resident, 10 s); a 1.4 m solid of 4900 elements at 2.9 GB (1.3 GB resident, 63 s)."""
+"""Address space a build may add to its worker's (MiB). Measured in a fresh process, the paper wheelset
+at the app's h = 20 mm peaks at 0.8 GB of address space (0.3 GB resident, 10 s); a 1.4 m solid of 4900
+elements at 2.9 GB (1.3 GB resident, 63 s)."""
 DEFAULT_SECONDS = 180.0
 """Wall-clock limit of a build (s)."""
-MAX_CONCURRENT = 2
-"""Builds running at the same time in one server (each may use the memory limit)."""
 
-_slots = threading.BoundedSemaphore(MAX_CONCURRENT)
+
+@dataclasses.dataclass(frozen=True)
+class BuildLimits:
+    """Limits of one build: address space the build may add (bytes) and wall-clock time (s)."""
+
+    memory_bytes: int
+    seconds: float
+    names: tuple[str, str] = ("memory limit (CORRCORE_APP_BUILD_MEMORY_MB)", "time limit (CORRCORE_APP_BUILD_SECONDS)")
+
+
 _key_locks: dict[str, threading.Lock] = {}
 _locks_guard = threading.Lock()
 _handover: pathlib.Path | None = None
 
 
-def build_limits() -> JobLimits:
+def build_limits() -> BuildLimits:
     """The limits of a build, from the environment (module docstring)."""
     from corrcore.errors import InputError
     values = {}
@@ -51,8 +65,7 @@ def build_limits() -> JobLimits:
             raise InputError(f"{name} = {text!r} is not a number") from None
         if not values[name] > 0:
             raise InputError(f"{name} = {text!r} must be positive")
-    return JobLimits(int(values["CORRCORE_APP_BUILD_MEMORY_MB"] * 2**20), values["CORRCORE_APP_BUILD_SECONDS"],
-                     ("memory limit (CORRCORE_APP_BUILD_MEMORY_MB)", "time limit (CORRCORE_APP_BUILD_SECONDS)"))
+    return BuildLimits(int(values["CORRCORE_APP_BUILD_MEMORY_MB"] * 2**20), values["CORRCORE_APP_BUILD_SECONDS"])
 
 
 def handover_folder() -> pathlib.Path:
@@ -75,42 +88,72 @@ def _key_lock(key: str) -> threading.Lock:
 
 
 def model_for(geometry, element_size: float | None = None, f_max_hz: float | None = None):
-    """The RotatingModel of ``geometry`` (a SolidGeometry): from the model cache, else built by a
-    child process under :func:`build_limits` and then read from the cache.
+    """The RotatingModel of ``geometry`` (a SolidGeometry): from the model cache, else built by
+    :func:`build_task` on the app's Dask client under :func:`build_limits`. Inside a task on a worker
+    (a wear run), from the worker's cache or built there, within that task.
 
-    InputError for a refused size (at once), for the limits and for the user's geometry; JobError
-    for anything else."""
+    InputError for a refused size (at once), for the limits and for the user's geometry; anything
+    else (a bug) propagates."""
     from corrcore.wheelset.build import DEFAULT_ELEMENT_SIZE, DEFAULT_F_MAX_HZ, estimate_build
-    from corrcore.wheelset.cache import find_cached_model, model_key
+    from corrcore.wheelset.cache import cached_model, find_cached_model, model_key
+    from corrcore_app import dask_engine as E
     h = DEFAULT_ELEMENT_SIZE if element_size is None else float(element_size)
     f = DEFAULT_F_MAX_HZ if f_max_hz is None else float(f_max_hz)
+    if E.on_worker():
+        return cached_model(geometry, h, f)
     folder = handover_folder()
     model = find_cached_model(geometry, h, f, folder=folder)
     if model is not None:
         return model
-    estimate_build(geometry, h, f)                    # a refused size: no process at all
+    estimate_build(geometry, h, f)                    # a refused size: no task at all
     limits = build_limits()
-    key = model_key(geometry, h, f, None)
-    with _key_lock(key), _slots:
+    with _key_lock(model_key(geometry, h, f, None)):
         model = find_cached_model(geometry, h, f, folder=folder)     # built meanwhile by another session
         if model is None:
-            messages = list(run_job("build", (geometry.to_dict(), h, f, str(folder)), limits,
-                                    what="the wheelset build"))
-            model = find_cached_model(geometry, h, f, folder=folder)
-    if model is None:
-        built = dict(messages).get("built")
-        why = ("the solver's source files changed since the server started: restart it" if built != key
-               else "full or unwritable?")
-        raise JobError(f"the wheelset built in the background is not in the model cache {str(folder)!r} ({why})")
+            model = _build(geometry, h, f, limits)
     return model
 
 
-def build_job(payload, send) -> None:
-    """The ``"build"`` job, in the child: build the model into the cache folder of the payload."""
-    geometry, h, f, folder = payload
-    os.environ["CORRCORE_CACHE_DIR"] = folder
-    from corrcore.wheelset import cached_model, geometry_from_dict
-    from corrcore.wheelset.cache import model_key
+def _build(geometry, h: float, f: float, limits: BuildLimits):
+    """Run build_task on the client within ``limits``; its errors in the user's words."""
+    from corrcore.errors import InputError
+    from corrcore_app import dask_engine as E
+    c = E.client()
+    future = c.submit(build_task, geometry.to_dict(), h, f, limits.memory_bytes, pure=False,
+                      key=f"wheelset-build-{os.urandom(8).hex()}")
+    try:
+        return E.result(future, timeout=limits.seconds)
+    except TimeoutError:
+        raise InputError(f"the wheelset build takes longer than the app's {limits.names[1]} of {limits.seconds:g} s; "
+                         "it was stopped (a smaller or coarser solid builds faster)") from None
+    except MemoryError:
+        raise InputError(f"the wheelset build needs more memory than the app's {limits.names[0]} of "
+                         f"{limits.memory_bytes / 2**30:.3g} GiB; it was stopped (a smaller or coarser solid "
+                         "needs less)") from None
+
+
+def build_task(geometry: dict, h: float, f: float, memory_bytes: int):
+    """Task: the model of ``geometry`` (SolidGeometry.to_dict()) through the worker's model cache,
+    with the worker's address space bounded to its present size + ``memory_bytes`` while it builds."""
+    import resource
+
+    from corrcore.wheelset import geometry_from_dict
+    from corrcore.wheelset.cache import cached_model
     solid = geometry_from_dict(geometry)
-    cached_model(solid, h, f)
-    send(("built", model_key(solid, h, f, None)))      # the key it is stored under
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = _address_space() + int(memory_bytes)
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    try:
+        return cached_model(solid, h, f)
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+
+
+def _address_space() -> int:
+    """This process's address space now (bytes, VmSize of /proc/self/status)."""
+    for line in pathlib.Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmSize:"):
+            return int(line.split()[1]) * 1024
+    raise RuntimeError("no VmSize in /proc/self/status: the build's memory limit needs Linux")

@@ -18,8 +18,8 @@ Where the work runs and where ``finish`` runs are injected: ``spawn(job)`` start
   the caller gives (the served page hands in "on the session's next tick, under the document lock",
   corrcore_app.explorer).
 
-No Panel or Bokeh here. The wear simulation and the wheelset builds run in child processes
-(:mod:`corrcore_app.jobs`); the threads here only wait for them.
+No Panel or Bokeh here. The wear simulation, the track study and the wheelset builds run as tasks on
+the app's Dask client (:mod:`corrcore_app.dask_engine`); the threads here only wait for them.
 """
 
 from __future__ import annotations

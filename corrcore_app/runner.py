@@ -6,9 +6,9 @@ A run is a generator (``steps()``, no arguments) that yields one partial result 
 ``on_step`` on that loop. ``on_step`` must not touch a page itself: the run objects of
 :mod:`corrcore_app.runs` pass their changes through the state's engine. :meth:`StudyRunner.cancel`
 is checked between steps, and a generator may poll :meth:`StudyRunner.cancelled` inside a long step
-(the wear run's generator does, and ends its child process). Finished runs are kept by their inputs in
-a :class:`RunCache` (shareable between sessions): asking again replays a copy at once. The app's track
-what-if study and wear simulation run through this.
+(the app's generators do, while they wait for their Dask tasks, and cancel them). Finished runs are
+kept by their inputs in a :class:`RunCache` (shareable between sessions): asking again replays a copy
+at once. The app's track what-if study and wear simulation run through this.
 """
 
 from __future__ import annotations
@@ -143,7 +143,7 @@ class StudyRunner:
                 await self._drain(iterator, results, total, on_step)
             finally:
                 close = getattr(iterator, "close", None)
-                if close is not None:   # a generator: release what it holds (e.g. a subprocess)
+                if close is not None:   # a generator: release what it holds (e.g. its Dask tasks)
                     close()
             self._cache.put(key, results)
             return results

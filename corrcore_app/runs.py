@@ -3,7 +3,9 @@
 Each run object holds what a run has shown so far as parameters (curves, forces, profiles, progress in
 [0, 1], a status line, ``running``) and one ``async run(...)``. The steps come from a
 :class:`corrcore_app.runner.StudyRunner` (a generator drained in a worker thread, cancel, cache by
-inputs); the wear run's generator reads a child process (:mod:`corrcore_app.wear`). Every change of a
+inputs); the generators wait for Dask tasks on the app's client (:mod:`corrcore_app.dask_engine`):
+one task per track model of the study (:func:`study_steps`), three per wear run
+(:func:`corrcore_app.wear.wear_steps`). Cancel and close cancel the tasks and free their workers. Every change of a
 parameter goes through ``engine.deliver`` (:mod:`corrcore_app.engine`), so on a served page it reaches
 the document under its lock, and without a server it happens at once. Errors go to ``report`` (the
 state's error line). No Panel or Bokeh here.
@@ -37,12 +39,28 @@ class _Run(param.Parameterized):
         self.engine.deliver(lambda: self.param.update(**values))
 
     def cancel(self, *events) -> None:
-        """Stop the run after the current step (a wear run's process ends within a poll)."""
+        """Stop the run now: its tasks are cancelled within a poll (dask_engine.POLL_SECONDS)."""
         self.runner.cancel()
 
     def close(self) -> None:
-        """Cancel this run and refuse every later one (the session has ended)."""
+        """Cancel this run (its tasks) and refuse every later one (the session has ended)."""
         self.runner.close()
+
+
+def study_curve(base: C.TrackInputs, parameter: str, factor: float) -> dict:
+    """Task: one curve of the track what-if study (compute.track_study_steps at one factor)."""
+    return next(C.track_study_steps(base, parameter, (factor,)))
+
+
+def study_steps(base: C.TrackInputs, parameter: str, factors, cancelled=lambda: False):
+    """Generator of the study's curves, one Dask task per factor (submitted together, so the workers
+    share them), in the order of ``factors``; closing it or ``cancelled()`` cancels what is left."""
+    from corrcore.errors import InputError
+    from corrcore_app import dask_engine as E
+    if parameter not in C.TRACK_STUDY_PARAMETERS:
+        raise InputError(f"study parameter = {parameter!r}; choose one of {', '.join(C.TRACK_STUDY_PARAMETERS)}")
+    c = E.client()
+    yield from E.in_order([c.submit(study_curve, base, parameter, float(f), pure=False) for f in factors], cancelled)
 
 
 class TrackStudy(_Run):
@@ -62,7 +80,7 @@ class TrackStudy(_Run):
             self._show(results=list(shown), progress=done / total)
         results, message = [], ""
         try:
-            results = await self.runner.run(key, lambda: C.track_study_steps(base, parameter, factors),
+            results = await self.runner.run(key, lambda: study_steps(base, parameter, factors, self.runner.cancelled),
                                             len(factors), on_step)
             message = f"Done: {len(results)} track models ({parameter})."
         except Cancelled:

@@ -1,16 +1,20 @@
-"""The wear panel's computation: the coupled simulation of :mod:`corrcore.simulation`, in a subprocess.
+"""The wear panel's computation: the coupled simulation of :mod:`corrcore.simulation`, as Dask tasks.
 
-The simulation's numba kernels hold the GIL for a whole passage (seconds), so running them in a
-thread of the Panel server would freeze every session; they run in a child process instead (the
-``"wear"`` job of :mod:`corrcore_app.jobs`) and send small, plot-ready pieces back through a pipe:
+The simulation's numba kernels hold the GIL for a whole passage (seconds), so they run on the app's
+Dask workers (:mod:`corrcore_app.dask_engine`), never in the Panel server. A run is three tasks,
+submitted together (they are independent; with two workers the evolution starts while the first
+passage runs) and read back in this order, as small plot-ready pieces:
 
     ("forces", data)    contact forces of wheel 0 over two sleeper bays, the chosen wheelset model
     ("rigid", data)     the same with the rigid wheelset (skipped when the model is rigid)
     ("passage", data)   wear depth after one passage and the roughness profile behind it
     ("profile", data)   the railhead profile's change after simulation k of K (evolution, Figs. 12-13)
 
-:func:`wear_steps` is the generator the app's background runner drives (one item per message);
-closing it (Cancel) terminates the process. Units: inputs in SI; outputs m, N (the plots convert).
+The first two come back as the results of :func:`first_passage` and :func:`rigid_passage`; the
+evolution (:func:`evolution`) puts one "profile" piece per simulation on a ``distributed.Queue`` as it
+goes. :func:`wear_steps` is the generator the app's background runner drives (one item per piece);
+closing it (Cancel, a closed tab) cancels the tasks and frees their workers. Units: inputs in SI;
+outputs m, N (the plots convert).
 """
 
 from __future__ import annotations
@@ -53,13 +57,10 @@ def _forces(result, spacing):
     return {"x": x, "longitudinal": fx, "lateral": fy, "vertical": fz}
 
 
-def wear_job(inputs: WearInputs, send) -> None:
-    """The ``"wear"`` job, in the child process: simulate, simulate rigid, evolve; each piece to ``send``."""
-    from corrcore.simulation.evolution import evolve
-    from corrcore.simulation.paper_cases import growth_figures
+def _case(inputs: WearInputs):
+    """(params, profile, wheelset model, track, spacing) of a run, on the worker."""
     from corrcore.simulation.parameters import SimulationParameters
     from corrcore.simulation.roughness import sinusoid
-    from corrcore.simulation.wear_passage import simulate
     from corrcore.track import build_track
     from corrcore_app import compute as C
 
@@ -72,23 +73,46 @@ def wear_job(inputs: WearInputs, send) -> None:
     spacing = track_params.sleeper.spacing
     profile = sinusoid(track_params.n_bays * spacing, inputs.wavelength_m, inputs.amplitude_m,
                        dx=params.wear_dx)
+    return params, profile, model, track, spacing
+
+
+def first_passage(inputs: WearInputs) -> list:
+    """Task: one passage of the chosen model; [("forces", ...), ("passage", ...)]."""
+    from corrcore.simulation.wear_passage import simulate
+    params, profile, model, track, spacing = _case(inputs)
     first = simulate(params, profile, model, track)
-    send(("forces", _forces(first, spacing)))
-    if inputs.model != "rigid":
-        rigid = simulate(params.replace(wheelset_model="rigid"), profile, model, track)
-        send(("rigid", _forces(rigid, spacing)))
-    send(("passage", {"x": first.wear_x, "wear": first.wear_along(0), "roughness": profile.height[0],
-                      "spacing": spacing, **passage_figures(first, inputs.wavelength_m)}))
+    return [("forces", _forces(first, spacing)),
+            ("passage", {"x": first.wear_x, "wear": first.wear_along(0), "roughness": profile.height[0],
+                         "spacing": spacing, **passage_figures(first, inputs.wavelength_m)})]
+
+
+def rigid_passage(inputs: WearInputs) -> tuple:
+    """Task: the same passage with the rigid wheelset; ("rigid", forces)."""
+    from corrcore.simulation.wear_passage import simulate
+    params, profile, model, track, spacing = _case(inputs)
+    return ("rigid", _forces(simulate(params.replace(wheelset_model="rigid"), profile, model, track), spacing))
+
+
+def evolution(inputs: WearInputs, queue_name: str) -> int:
+    """Task: the evolution (corrcore.simulation.evolution.evolve); one ("profile", ...) piece per
+    simulation onto the distributed Queue ``queue_name``. Returns the simulations done."""
+    from distributed import Queue
+
+    from corrcore.simulation.evolution import evolve
+    from corrcore.simulation.paper_cases import growth_figures
+    params, profile, model, track, spacing = _case(inputs)
+    queue = Queue(queue_name)
 
     def progress(k, total, result):
-        send(("profile", {"k": k, "total": total, "x": result.x, "spacing": spacing,
-                          "change": result.profile_final[0] - result.profile_initial[0],
-                          "passages": k * inputs.factor,
-                          "growth": growth_figures(result.x, result.profile_initial[0],
-                                                   result.profile_final[0], inputs.wavelength_m)}))
+        queue.put(("profile", {"k": k, "total": total, "x": result.x, "spacing": spacing,
+                               "change": result.profile_final[0] - result.profile_initial[0],
+                               "passages": k * inputs.factor,
+                               "growth": growth_figures(result.x, result.profile_initial[0],
+                                                        result.profile_final[0], inputs.wavelength_m)}))
         return True
-    evolve(params, profile, inputs.simulations, inputs.factor, progress=progress, keep_history=False,
-           wheelset_model=model, track=track)
+    result = evolve(params, profile, inputs.simulations, inputs.factor, progress=progress, keep_history=False,
+                    wheelset_model=model, track=track)
+    return int(result.simulations_done)
 
 
 def passage_figures(result, wavelength) -> dict:
@@ -135,11 +159,58 @@ def total_steps(inputs: WearInputs) -> int:
     return (2 if inputs.model == "rigid" else 3) + inputs.simulations
 
 
-def wear_steps(inputs: WearInputs, cancelled=lambda: False, poll_s: float = 0.1):
-    """Generator of (kind, data) pieces of a wear run (module docstring), from a child process
-    (:func:`corrcore_app.jobs.run_job`).
+def wear_steps(inputs: WearInputs, cancelled=lambda: False):
+    """Generator of the (kind, data) pieces of a wear run (module docstring), from Dask tasks.
 
-    ``cancelled()`` is polled while waiting: when it turns True the generator ends (and the process
-    is terminated) without waiting for the current simulation to finish."""
-    from corrcore_app.jobs import run_job
-    yield from run_job("wear", inputs, cancelled=cancelled, what="the wear simulation", poll_s=poll_s)
+    ``cancelled()`` is polled while waiting (every dask_engine.POLL_SECONDS): when it turns True the
+    generator ends at once, and the tasks are cancelled and their workers freed, as when it is closed."""
+    import uuid
+
+    from distributed import Queue
+
+    from corrcore_app import dask_engine as E
+    c = E.client()
+    run = uuid.uuid4().hex
+    queue = Queue(f"corrcore-wear-{run}", client=c)
+    first = c.submit(first_passage, inputs, pure=False, key=f"wear-first-passage-{run}")
+    rigid = (None if inputs.model == "rigid" else
+             c.submit(rigid_passage, inputs, pure=False, key=f"wear-rigid-passage-{run}"))
+    evolving = c.submit(evolution, inputs, queue.name, pure=False, key=f"wear-evolution-{run}")
+    try:
+        pieces = E.result(first, cancelled)
+        if pieces is None:
+            return
+        yield pieces[0]
+        if rigid is not None:
+            piece = E.result(rigid, cancelled)
+            if piece is None:
+                return
+            yield piece
+        yield pieces[1]
+        for _ in range(inputs.simulations):
+            piece = _next_profile(queue, evolving, cancelled)
+            if piece is None:
+                return
+            yield piece
+        evolving.result()
+    finally:
+        E.cancel([f for f in (first, rigid, evolving) if f is not None and not f.done()], c)
+        try:
+            queue.close()
+        except Exception:           # the client is closing: the scheduler drops the queue with it
+            pass
+
+
+def _next_profile(queue, evolving, cancelled):
+    """The next piece of the evolution's queue; None if cancelled. The evolution's error is raised;
+    its end without the piece is an error too."""
+    from corrcore_app.dask_engine import POLL_SECONDS
+    while not cancelled():
+        try:
+            return queue.get(timeout=POLL_SECONDS)
+        except TimeoutError:
+            if evolving.done() and queue.qsize() == 0:
+                done = evolving.result()           # raises the task's error
+                raise RuntimeError(f"the wear evolution ended after {done} simulations without sending them "
+                                   "all") from None
+    return None

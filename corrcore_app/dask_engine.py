@@ -1,0 +1,174 @@
+"""The app's one Dask client: every heavy run of every session is a task on it.
+
+The wear simulation, the track what-if study, new wheelset models and the time-domain sweep run as
+tasks of :func:`client`, a process-wide ``distributed.Client`` started on first use:
+
+- by default on a ``distributed.LocalCluster`` of :func:`worker_count` process workers of one thread
+  each (the numba kernels hold the GIL for a whole passage, so threads would not run side by side),
+  scheduler, workers and dashboard on 127.0.0.1 only (``corrcore.sweeps.local_cluster``);
+  ``$CORRCORE_APP_WORKERS`` sets the count;
+- with ``$CORRCORE_DASK_SCHEDULER=tcp://host:port``, on that cluster (its workers need this checkout
+  or the installed packages, and read their own model cache).
+
+The scheduler hands a worker one task at a time (``worker-saturation`` 1.0), so a worker that runs a
+session's task runs nothing else. Progress of a long task comes back through a ``distributed.Queue``
+(:func:`corrcore_app.wear.wear_steps`), and cancel is cooperative where the core offers it (the
+evolution's ``cancel`` event, a ``distributed.Event``). A cancelled task cannot be interrupted inside a
+numba kernel, so :func:`cancel` also restarts the workers that were running it (their nanny ends the
+process and starts a fresh one, :data:`RESTART_SECONDS`): a cancelled run frees its workers.
+
+:func:`shutdown` closes the client and the local cluster (at server exit: app/server_lifecycle.py).
+Nothing here computes; no Panel import. Limits: docs/limits.md, "The app".
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import threading
+import time
+
+log = logging.getLogger(__name__)
+
+SCHEDULER_VARIABLE = "CORRCORE_DASK_SCHEDULER"
+WORKERS_VARIABLE = "CORRCORE_APP_WORKERS"
+MAX_DEFAULT_WORKERS = 4
+"""Local workers by default: one per core, at most this many (each holds about 0.3 GB: docs/limits.md)."""
+RESTART_SECONDS = 2.0
+"""How long a cancelled task's worker is given to close before its nanny ends the process (s)."""
+POLL_SECONDS = 0.1
+"""How often a waiting run checks its cancel flag (s): the cancel latency seen by a session."""
+
+_lock = threading.Lock()
+_client = None
+_cluster = None
+
+
+def worker_count() -> int:
+    """Workers of the local cluster: ``$CORRCORE_APP_WORKERS``, else one per core up to MAX_DEFAULT_WORKERS."""
+    from corrcore.errors import InputError, check_integer
+    text = os.environ.get(WORKERS_VARIABLE)
+    if not text:
+        return max(1, min(os.cpu_count() or 1, MAX_DEFAULT_WORKERS))
+    try:
+        return check_integer(WORKERS_VARIABLE, int(text), 1, 32)
+    except ValueError:
+        raise InputError(f"{WORKERS_VARIABLE} = {text!r} is not a whole number of workers") from None
+
+
+def client():
+    """The process-wide ``distributed.Client`` (module docstring), started on the first call (3 - 5 s
+    for the local cluster). Thread-safe; call it from a worker thread, never from the server's loop."""
+    global _client, _cluster
+    with _lock:
+        if _client is not None and _client.status in ("running", "connecting"):
+            return _client
+        import dask
+        from distributed import Client
+        address = os.environ.get(SCHEDULER_VARIABLE) or None
+        if address is not None:
+            from corrcore.errors import InputError
+            from corrcore.sweeps.engine import CONNECT_TIMEOUT, check_scheduler_address
+            address = check_scheduler_address(address)
+            try:
+                _client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+            except OSError as exc:
+                raise InputError(f"{SCHEDULER_VARIABLE} = {address!r}: no Dask scheduler answered within "
+                                 f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__}): start one with `dask scheduler` "
+                                 "or unset the variable for a local cluster") from None
+            return _client
+        from corrcore.sweeps.engine import local_cluster
+        from corrcore_app.builds import handover_folder
+        # the workers read and write the model cache the server reads (a private folder with the cache off)
+        environ = {"CORRCORE_CACHE_DIR": str(handover_folder())}
+        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0,
+                              "distributed.nanny.environ": environ}):
+            _cluster = local_cluster(worker_count())
+        _client = Client(_cluster, set_as_default=False)
+        return _client
+
+
+def started():
+    """The client if it has been started (and is running), else None: never starts one."""
+    with _lock:
+        return _client if _client is not None and _client.status == "running" else None
+
+
+def shutdown() -> None:
+    """Close the client and the local cluster (idempotent)."""
+    global _client, _cluster
+    with _lock:
+        c, cluster, _client, _cluster = _client, _cluster, None, None
+    for thing in (c, cluster):
+        if thing is not None:
+            try:
+                thing.close()
+            except Exception:       # closing at exit: nothing left to tell
+                log.debug("closing the Dask %s failed", type(thing).__name__, exc_info=True)
+
+
+def on_worker() -> bool:
+    """True inside a task on a Dask worker."""
+    try:
+        from distributed import get_worker
+        get_worker()
+    except (ImportError, ValueError):
+        return False
+    return True
+
+
+def cancel(futures, c=None) -> None:
+    """Cancel ``futures`` and free the workers running them (module docstring); returns at once, the
+    workers restart in the background (about RESTART_SECONDS plus a worker's start-up)."""
+    futures = [f for f in futures if f is not None]
+    if not futures:
+        return
+    c = c or futures[0].client
+    keys = {f.key for f in futures if not f.done()}
+    try:
+        busy = [worker for worker, running in c.processing().items() if keys & set(running)]
+    except Exception:               # the client is closing: nothing runs any more
+        busy = []
+    c.cancel(futures)
+    if busy:
+        threading.Thread(target=_restart, args=(c, busy), name="corrcore-dask-restart", daemon=True).start()
+
+
+def _restart(c, workers) -> None:
+    try:
+        c.restart_workers(workers, timeout=RESTART_SECONDS, raise_for_error=False)
+    except Exception:               # a worker without a nanny, or the client closed meanwhile
+        log.warning("could not restart the Dask workers %s after a cancel", workers, exc_info=True)
+
+
+def result(future, cancelled=lambda: False, timeout: float | None = None):
+    """The result of ``future``, waiting in steps of POLL_SECONDS; None if ``cancelled()`` turned True
+    (the future is then cancelled with :func:`cancel`). ``timeout`` (s): TimeoutError after it (the
+    future cancelled too). The task's exception is raised as it is."""
+    from distributed import TimeoutError as DaskTimeout
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while True:
+        if cancelled():
+            cancel([future])
+            return None
+        if deadline is not None and time.monotonic() > deadline:
+            cancel([future])
+            raise TimeoutError(f"the task took longer than {timeout:g} s")
+        try:
+            return future.result(timeout=POLL_SECONDS)
+        except (DaskTimeout, TimeoutError):
+            continue
+
+
+def in_order(futures, cancelled=lambda: False):
+    """Generator of the results of ``futures`` in their order, as each is ready; closing it (or
+    ``cancelled()`` turning True) cancels what is left and frees its workers."""
+    futures = list(futures)
+    try:
+        for future in futures:
+            value = result(future, cancelled)
+            if value is None and cancelled():
+                return
+            yield value
+    finally:
+        cancel([f for f in futures if not f.done()])
