@@ -123,7 +123,7 @@ def test_sweep_equals_simulate_point_by_point(reference, paper_model):
 def test_interrupted_then_resumed_equals_uninterrupted(client, reference, tmp_path):
     from corrcore.sweeps import DONE, read, run_sweep
 
-    def stop_after_two(done, failed, total):
+    def stop_after_two(done, failed, total, fraction):
         if done == 2:
             raise KeyboardInterrupt
 
@@ -133,7 +133,7 @@ def test_interrupted_then_resumed_equals_uninterrupted(client, reference, tmp_pa
     saved = read(path)
     assert int((saved["point_status"].values == DONE).sum()) == 2
     totals = []
-    ds = run_sweep(make_spec(), path, client, progress=lambda d, f, t: totals.append(t))
+    ds = run_sweep(make_spec(), path, client, progress=lambda d, f, t, w: totals.append(t))
     assert totals == [2, 2]                       # only the two missing points ran
     figures_equal(ds, reference[1])
     figures_equal(read(path), reference[1])
@@ -148,7 +148,7 @@ def test_points_removed_from_the_file_are_recomputed(client, reference, tmp_path
     path = tmp_path / "holes.nc"
     write(ds, path)
     totals = []
-    out = run_sweep(make_spec(), path, client, progress=lambda d, f, t: totals.append(t))
+    out = run_sweep(make_spec(), path, client, progress=lambda d, f, t, w: totals.append(t))
     assert totals == [2, 2]
     figures_equal(out, reference[1])
 

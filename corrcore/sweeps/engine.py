@@ -90,7 +90,8 @@ def connect(scheduler: str | None = None, workers: int | None = None):
 
 class Progress:
     """Progress with ETA on a stream (stderr): one line at most every ``interval`` s, and the last.
-    On a terminal the line is rewritten in place."""
+    On a terminal the line is rewritten in place. The ETA extrapolates the elapsed time by the share of
+    the work done (``fraction``: of the estimated time steps; the points' count if not given)."""
 
     def __init__(self, stream=None, interval: float = 2.0, label: str = "corrcore sweep"):
         self.stream, self.interval, self.label = stream or sys.stderr, interval, label
@@ -98,14 +99,15 @@ class Progress:
         self.last = -math.inf
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
 
-    def __call__(self, done: int, failed: int, total: int) -> None:
+    def __call__(self, done: int, failed: int, total: int, fraction: float | None = None) -> None:
         now = time.perf_counter()
         self.total = int(total)
         if done < self.total and now - self.last < self.interval:
             return
         self.last = now
         elapsed = now - self.t0
-        eta = elapsed / done * (self.total - done) if done else math.nan
+        share = done / max(self.total, 1) if fraction is None else fraction
+        eta = elapsed * (1.0 - share) / share if share > 0 else math.nan
         text = (f"{self.label}: {done}/{self.total} points ({100 * done / max(self.total, 1):.0f} %"
                 f"{f', {failed} failed' if failed else ''}), elapsed {_clock(elapsed)}, ETA {_clock(eta)}")
         end = "\n" if not self.tty or done >= self.total else ""
@@ -124,7 +126,8 @@ def run_sweep(spec: SweepSpec, out, client, *, progress=None, checkpoint_seconds
     """Compute every point of ``spec`` not yet done in the file ``out`` (created if missing; resumed
     if it holds the same inputs, InputError otherwise) on the Dask ``client``; returns the Dataset.
 
-    ``progress(done, failed, total)`` is called after each point (counts of this run's points); ``point``
+    ``progress(done, failed, total, fraction)`` is called after each point (counts of this run's points,
+    and the share of its estimated time steps done); ``point``
     is the task run per point (compute_point: a failed point is recorded with its error, and a task
     that fails on its worker, e.g. a worker lost, is recorded the same way). On KeyboardInterrupt the
     remaining tasks are cancelled, the points done are written and the interrupt is re-raised.
@@ -146,6 +149,7 @@ def run_sweep(spec: SweepSpec, out, client, *, progress=None, checkpoint_seconds
     todo.sort(key=lambda p: -steps[p])
     futures = dict(zip(client.map(point, [spec.point(*p) for p in todo], pure=False), todo))
     done = failed = 0
+    work, total_work = 0.0, float(sum(steps[p] for p in todo))
     try:
         write(ds, out)                      # the inputs are on disk while the first points run
         last_write = time.perf_counter()
@@ -160,8 +164,9 @@ def run_sweep(spec: SweepSpec, out, client, *, progress=None, checkpoint_seconds
             set_point(ds, spec, i, j, k, figures)
             done += 1
             failed += int(ds["point_status"].values[index(spec, i, j, k)] == FAILED)
+            work += steps[i, j, k]
             if progress is not None:
-                progress(done, failed, len(todo))
+                progress(done, failed, len(todo), work / total_work)
             if time.perf_counter() - last_write >= checkpoint_seconds:
                 write(ds, out)
                 last_write = time.perf_counter()
