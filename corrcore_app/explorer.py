@@ -25,8 +25,8 @@ import panel as pn
 import param
 
 from corrcore_app import compute as C
-from corrcore_app.inputs import CASES
-from corrcore_app.layout import main_area, runs_panel, sidebar
+from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
+from corrcore_app.layout import downloads, main_area, runs_panel, sidebar
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
 from corrcore_app.state import LANES, ExplorerState, slow_computing, status_markdown
 from corrcore_app.viewer3d import DISPLAY_HZ
@@ -120,8 +120,8 @@ class CorrugationExplorer(pn.viewable.Viewer):
         curves, inputs = self.state.track_curves, self.state.track_shown
         if curves is not None:
             self.track.set_curves(curves)
-            self.track.figure.title.text = (f"Track receptance (vertical, railhead), infinite periodic track, "
-                                            f"sleepers every {inputs.sleeper_spacing_m:g} m")
+            spacing = inputs.sleeper_spacing_m
+            self.track.figure.title.text = f"Vertical, railhead; infinite track, sleepers {spacing:g} m apart"
 
     @param.depends("state.study.results", watch=True, on_init=True)
     def _show_study(self) -> None:
@@ -249,9 +249,12 @@ class CorrugationExplorer(pn.viewable.Viewer):
         # (measured: the speed line's redraw went from 150 to 430 ms when it followed every receptance)
         spinner = pn.indicators.LoadingSpinner(value=pn.bind(slow_computing, self.state.param.computing), size=20)
         view3d = self.view3d() if self._use_3d else pn.pane.Markdown("3D view off")
+        buttons = downloads(self.state)
         main = main_area(pn.Column(self._alert(), pn.Row(spinner, self._status()), sizing_mode="stretch_width"),
                          self.campbell.figure, view3d, self.receptance.figure, self.track.figure,
-                         self.growth_panel(), runs_panel(self.state, self.study_plot, self.wear_plots))
+                         self.growth_panel(), runs_panel(self.state, self.study_plot, self.wear_plots, buttons),
+                         buttons)
+        self._sync_url()
         self.state.initialise()                   # starts the background work; its results wait for the page
         # one root per area: Bokeh recomputes the document's model graph once per root added (1.2 s for
         # 24 roots, on the event loop, for every new session)
@@ -259,6 +262,18 @@ class CorrugationExplorer(pn.viewable.Viewer):
                                              sidebar=[pn.Column(*sidebar(self.state, speed, upload, cases),
                                                                 sizing_mode="stretch_width")],
                                              main=[pn.Column(*main, sizing_mode="stretch_width")])
+
+    def _sync_url(self) -> None:
+        """The sidebar's inputs in the page's URL query, both ways: a link reopens the same view (values
+        the inputs refuse are reported and skipped)."""
+        if self._doc is None or pn.state.location is None:
+            return
+        from corrcore.errors import InputError
+
+        def refused(values: dict) -> None:
+            shown = ", ".join(f"{k} = {v!r}" for k, v in values.items())
+            self.state.report(InputError(f"the link's {shown} is not valid here and was ignored"))
+        pn.state.location.sync(self.state, {name: name for name in SIDEBAR_INPUTS}, on_error=refused)
 
     # -- the session --------------------------------------------------------------------------------
     def _start_session(self) -> None:

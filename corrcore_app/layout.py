@@ -11,7 +11,8 @@ from __future__ import annotations
 import panel as pn
 import param
 
-from corrcore_app.inputs import TRACK_INPUTS
+from corrcore_app import export as X
+from corrcore_app.inputs import STUDY_FACTORS, TRACK_INPUTS
 
 
 def _inputs(state, names, throttled: bool = False):
@@ -35,7 +36,8 @@ def sidebar(state, speed, upload, case_buttons) -> list:
         pn.pane.Markdown("### Track"),
         _inputs(state, TRACK_INPUTS, throttled=True),
         pn.pane.Markdown("### Wear"),
-        _inputs(state, ["n_simulations", "wear_factor"]),
+        pn.Param(state.param, parameters=["n_simulations", "wear_factor"], show_name=False, sizing_mode="stretch_width",
+                 widgets={"n_simulations": pn.widgets.IntInput, "wear_factor": pn.widgets.FloatInput}),
         pn.widgets.FloatInput.from_param(state.param.wear_wavelength_cm, disabled=True, sizing_mode="stretch_width"),
         pn.widgets.IntInput.from_param(state.param.n_bays, disabled=True, sizing_mode="stretch_width"),
         pn.pane.Markdown(pn.bind(lambda *_: state.wear_wavelength_note(), state.param.wear_wavelength_cm,
@@ -60,8 +62,9 @@ def _run_controls(run, start, label: str, css: str, status_css: str):
     return button, cancel, progress, status
 
 
-def runs_panel(state, study_plot, wear_plots):
-    """The wear simulation (forces, wear, profiles, verdict) and the track what-if study."""
+def runs_panel(state, study_plot, wear_plots, buttons):
+    """The wear simulation (forces, wear, profiles, verdict) and the track what-if study; ``buttons``: the
+    download buttons by card (downloads())."""
     run, cancel, progress, status = _run_controls(state.wear, state.run_wear, "Run wear simulation", "wear-",
                                                  "corrcore-wear-status")
     growth = pn.pane.Markdown(state.wear.param.growth_text, css_classes=["corrcore-wear-growth"],
@@ -71,31 +74,87 @@ def runs_panel(state, study_plot, wear_plots):
                          "separate process): contact forces over two sleeper bays, wear depth after one passage, "
                          "railhead profile as the passages accumulate."),
         pn.Row(run, cancel), progress, status, growth,
-        pn.Row(*[pn.pane.Bokeh(f, sizing_mode="stretch_width") for f in wear_plots.force_figures],
-               sizing_mode="stretch_width"),
-        pn.Row(pn.pane.Bokeh(wear_plots.wear_figure, sizing_mode="stretch_width"),
-               pn.pane.Bokeh(wear_plots.profile_figure, sizing_mode="stretch_width"), sizing_mode="stretch_width"),
+        _hint("No wear run yet: *Run wear simulation* computes the contact forces (chosen model and rigid "
+              "wheelset), the wear after one passage and the profile as the passages accumulate.",
+              state.wear.param.forces.rx.is_(None)),
+        pn.Column(pn.Row(*[pn.pane.Bokeh(f, sizing_mode="stretch_width") for f in wear_plots.force_figures],
+                         sizing_mode="stretch_width"),
+                  pn.Row(pn.pane.Bokeh(wear_plots.wear_figure, sizing_mode="stretch_width"),
+                         pn.pane.Bokeh(wear_plots.profile_figure, sizing_mode="stretch_width"),
+                         sizing_mode="stretch_width"),
+                  pn.Row(*buttons["wear"]), visible=state.wear.param.forces.rx.is_not(None),
+                  sizing_mode="stretch_width"),
         sizing_mode="stretch_width")
     run, cancel, progress, status = _run_controls(state.study, state.run_study, "Run track study", "",
                                                  "corrcore-study-status")
     study = pn.Column(pn.Row(pn.widgets.Select.from_param(state.param.study_parameter), run, cancel),
-                      progress, status, study_plot.figure, sizing_mode="stretch_width")
+                      progress, status,
+                      _hint("No study yet: *Run track study* scales the chosen track parameter by "
+                            f"{', '.join(f'{x:g}' for x in STUDY_FACTORS)} and overlays the midspan receptances.",
+                            state.study.param.results.rx.not_()),
+                      pn.Column(study_plot.figure, pn.Row(*buttons["study"]),
+                                visible=state.study.param.results.rx.bool(), sizing_mode="stretch_width"),
+                      sizing_mode="stretch_width")
     return pn.Column(wear, pn.layout.Divider(), study, sizing_mode="stretch_width")
+
+
+def download(state, label: str, filename: str, make, ready) -> pn.widgets.FileDownload:
+    """A download button of ``make(state)`` (text or bytes, corrcore_app.export), enabled once ``ready``
+    (a parameter reference, truthy when the data exists)."""
+    import io
+
+    def callback():
+        try:
+            data = make(state)
+        except X.NothingToExport as exc:
+            data = f"# {exc}\n"
+        return io.BytesIO(data) if isinstance(data, bytes) else io.StringIO(data)
+    return pn.widgets.FileDownload(callback=callback, filename=filename, label=label, button_type="light",
+                                   disabled=ready.rx.not_(), embed=False, width=150,
+                                   css_classes=[f"corrcore-download-{filename.replace('.', '-')}"])
+
+
+def downloads(state) -> dict:
+    """The page's download buttons by card (each plot's data as CSV; the growth map as NPZ; the wear run
+    as JSON)."""
+    d = lambda label, name, make, ready: download(state, label, name, make, ready)   # noqa: E731
+    wear_ready = state.wear.param.profiles.rx.bool()
+    return {
+        "campbell": [d("Campbell CSV", "campbell.csv", X.campbell_csv, state.param.campbell.rx.is_not(None))],
+        "receptance": [d("Receptance CSV", "wheelset_receptance.csv", X.receptance_csv,
+                         state.param.receptance_now.rx.is_not(None))],
+        "track": [d("Track CSV", "track_receptance.csv", X.track_csv, state.param.track_curves.rx.is_not(None))],
+        "growth": [d("Growth map CSV", "growth_map.csv", X.growth_csv, state.growth.param.result.rx.is_not(None)),
+                   d("Growth map NPZ", "growth_map.npz", X.growth_npz, state.growth.param.result.rx.is_not(None))],
+        "wear": [d("Forces CSV", "wear_forces.csv", X.forces_csv, state.wear.param.forces.rx.is_not(None)),
+                 d("Profiles CSV", "wear_profiles.csv", X.wear_csv, wear_ready),
+                 d("Wear run JSON", "wear_run.json", X.wear_json, wear_ready)],
+        "study": [d("Study CSV", "track_study.csv", X.study_csv, state.study.param.results.rx.bool())],
+    }
+
+
+def _hint(text: str, visible):
+    """A hint shown instead of an empty plot while ``visible`` (a reactive expression) holds."""
+    return pn.pane.Alert(text, alert_type="light", visible=visible, sizing_mode="stretch_width",
+                         css_classes=["corrcore-hint"])
 
 
 def _card(content, title: str):
     return pn.Card(content, title=title, sizing_mode="stretch_width", collapsible=False)
 
 
-def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, growth, runs) -> list:
-    """The main area: the status header, then Campbell and 3D, the two receptances, the growth map, the runs."""
-    bokeh = lambda figure: pn.pane.Bokeh(figure, sizing_mode="stretch_width")
+def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, growth, runs, buttons) -> list:
+    """The main area: the status header, then Campbell and 3D, the two receptances, the growth map, the runs;
+    ``buttons``: the download buttons by card (downloads())."""
+    bokeh = lambda figure, key: pn.Column(pn.pane.Bokeh(figure, sizing_mode="stretch_width"),   # noqa: E731
+                                          pn.Row(*buttons[key]), sizing_mode="stretch_width")
     return [
         header,
-        pn.Row(_card(bokeh(campbell_figure), "Campbell diagram"), _card(view3d, "3D modes (viser)"),
+        pn.Row(_card(bokeh(campbell_figure, "campbell"), "Campbell diagram"), _card(view3d, "3D modes (viser)"),
                sizing_mode="stretch_width"),
-        pn.Row(_card(bokeh(receptance_figure), "Wheelset receptance"), _card(bokeh(track_figure), "Track receptance"),
-               sizing_mode="stretch_width"),
-        _card(growth, "Growth-rate map: does the roughness grow here?"),
+        pn.Row(_card(bokeh(receptance_figure, "receptance"), "Wheelset receptance"),
+               _card(bokeh(track_figure, "track"), "Track receptance"), sizing_mode="stretch_width"),
+        _card(pn.Column(growth, pn.Row(*buttons["growth"]), sizing_mode="stretch_width"),
+              "Growth-rate map: does the roughness grow here?"),
         _card(runs, "Runs: wear and what-if studies"),
     ]

@@ -24,15 +24,15 @@ def _colors(directions):
 class CampbellPlot:
     """Campbell diagram: branches (one multi_line), speed line, excitation line, crossings."""
 
-    def __init__(self, height: int = 420):
+    def __init__(self, height: int = 520):
         self.lines = ColumnDataSource(dict(xs=[], ys=[], label=[], direction=[], harmonic=[], f0_hz=[],
                                            color=[]), name="campbell_lines")
         self.excitation = ColumnDataSource(dict(x=[], y=[]), name="campbell_excitation")
-        self.crossings = ColumnDataSource(dict(speed_kmh=[], frequency_hz=[], name=[], branches=[]),
+        self.crossings = ColumnDataSource(dict(speed_kmh=[], frequency_hz=[], name=[], branches=[], dy=[]),
                                           name="campbell_crossings")
         fig = figure(height=height, sizing_mode="stretch_width", tools=TOOLS, name="campbell_figure",
                      x_range=SPEED_RANGE_KMH, y_range=(0, 460), x_axis_label="speed V (km/h)",
-                     y_axis_label="frequency, fixed frame (Hz)", title="Campbell diagram")
+                     y_axis_label="frequency, fixed frame (Hz)")
         self.branches = fig.multi_line("xs", "ys", source=self.lines, line_color="color", line_width=2,
                                        legend_field="direction",
                                        hover_line_width=4, hover_line_color="color",
@@ -42,7 +42,7 @@ class CampbellPlot:
         marks = fig.scatter("speed_kmh", "frequency_hz", source=self.crossings, size=11, marker="circle",
                             fill_color="white", line_color="black", line_width=2)
         fig.add_layout(LabelSet(x="speed_kmh", y="frequency_hz", text="name", source=self.crossings,
-                                x_offset=6, y_offset=6, text_font_size="11px"))
+                                x_offset=6, y_offset="dy", text_font_size="11px"))
         self.speed = Span(location=0, dimension="height", line_color="#ff7f0e", line_width=2, name="campbell_speed")
         fig.add_layout(self.speed)
         fig.add_tools(HoverTool(renderers=[self.branches], tooltips=[("mode", "@label"), ("n", "@harmonic"),
@@ -51,21 +51,37 @@ class CampbellPlot:
                       HoverTool(renderers=[marks], tooltips=[("crossing", "@name"), ("V", "@speed_kmh{0.0} km/h"),
                                                              ("f", "@frequency_hz{0.0} Hz"), ("of", "@branches")]),
                       TapTool(renderers=[self.branches]))
-        fig.legend.location = "top_left"
-        fig.legend.background_fill_alpha = 0.7
-        fig.legend.label_text_font_size = "11px"
+        legend = fig.legend[0]
+        legend.label_text_font_size = "11px"
+        fig.add_layout(legend, "below")               # outside the data
+        legend.orientation = "horizontal"
         self.figure = fig
 
     def set_diagram(self, lines: dict, crossings: dict) -> None:
+        """The branches and crossings; the frequency axis follows the branches (to 5 % above the highest
+        frequency over the speed range)."""
         self.lines.selected.indices = []
         self.lines.data = {**lines, "color": _colors(lines["direction"])}
-        self.crossings.data = crossings
+        self.crossings.data = {**crossings, "dy": label_offsets(crossings["speed_kmh"], crossings["frequency_hz"])}
+        top = max((float(np.max(y)) for y in lines["ys"] if len(y)), default=460.0)
+        self.figure.y_range.start, self.figure.y_range.end = 0.0, 1.05 * top
 
     def set_speed(self, speed_kmh: float) -> None:
         self.speed.location = float(speed_kmh)
 
     def set_excitation(self, line: dict) -> None:
         self.excitation.data = {"x": list(line["x"]), "y": list(line["y"])}
+
+
+def label_offsets(speeds, frequencies, near_kmh: float = 25.0, near_hz: float = 20.0) -> list[float]:
+    """Vertical offsets (px) of the crossing labels: a label near the previous one (by speed) goes below
+    its mark instead of above, so neighbouring names ("B-F", "F-F") do not overlap."""
+    order = np.argsort(np.asarray(speeds, float))
+    dy = [6.0] * len(order)
+    for a, b in zip(order[:-1], order[1:]):
+        if abs(speeds[b] - speeds[a]) < near_kmh and abs(frequencies[b] - frequencies[a]) < near_hz:
+            dy[b] = -18.0 if dy[a] > 0 else 6.0
+    return dy
 
 
 class ReceptancePlot:
@@ -76,8 +92,7 @@ class ReceptancePlot:
         self.rest = ColumnDataSource(dict(f=[], zz=[], xz=[]), name="receptance_rest")
         fig = figure(height=height, sizing_mode="stretch_width", tools=TOOLS, y_axis_type="log",
                      x_range=(0, 500), y_range=(1e-11, 1e-5), name="receptance_figure",
-                     x_axis_label="frequency (Hz)", y_axis_label="|H| (m/N)",
-                     title="Wheelset receptance at the contact point")
+                     x_axis_label="frequency (Hz)", y_axis_label="|H| (m/N) at the contact point")
         items = []
         for col, color, text in (("zz", "#1f77b4", "|Hzz|"), ("xz", "#d62728", "|Hxz|")):
             r_rest = fig.line("f", col, source=self.rest, line_color=color, line_dash="dotted", line_alpha=0.8)
@@ -105,7 +120,7 @@ class ReceptancePlot:
 class TrackPlot:
     """Vertical point receptance of the railhead at midspan and above a sleeper (log-log)."""
 
-    def __init__(self, height: int = 320, title: str = "Track receptance (vertical, railhead)"):
+    def __init__(self, height: int = 320, title: str = "Vertical, railhead"):
         self.source = ColumnDataSource(dict(f=[], midspan=[], sleeper=[]), name="track_receptance")
         fig = figure(height=height, sizing_mode="stretch_width", tools=TOOLS, x_axis_type="log",
                      y_axis_type="log", name="track_figure", y_range=(1e-11, 3e-8), x_axis_label="frequency (Hz)",

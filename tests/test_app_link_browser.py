@@ -1,0 +1,68 @@
+"""End-to-end: the sidebar state in the page's URL, and a CSV download, in headless Chromium.
+
+A link with inputs in its query opens the page with those inputs (an invalid one is reported and
+ignored); moving a slider rewrites the query; a plot's CSV button downloads its data.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+from _app_server import AppServer, browser_missing_reason, launch_browser
+
+pytestmark = pytest.mark.browser
+
+JS_VALUE = "(title) => [...Bokeh.documents[0].all_models].find(m => m.title === title).value"
+
+
+@pytest.fixture(scope="module")
+def session():
+    reason = browser_missing_reason()
+    if reason:
+        if os.environ.get("CORRCORE_REQUIRE_BROWSER") == "1":
+            pytest.fail(f"browser tests required (CORRCORE_REQUIRE_BROWSER=1) but {reason}")
+        pytest.skip(reason)
+    from playwright.sync_api import sync_playwright
+    server = AppServer()
+    try:
+        with sync_playwright() as pw:
+            browser = launch_browser(pw)
+            page = browser.new_page(viewport={"width": 1400, "height": 1000}, accept_downloads=True)
+            page.goto(server.url + "?speed_kmh=150&wavelength_cm=15.6&pad_stiffness_MN_m=700&geometry=bogus")
+            page.wait_for_function("() => window.Bokeh && Bokeh.documents.length > 0 && "
+                                   "Bokeh.documents[0].get_model_by_name('campbell_lines').data.xs.length > 0",
+                                   timeout=120000)
+            yield page, server
+            browser.close()
+    finally:
+        server.stop()
+
+
+def test_a_link_opens_the_same_view(session):
+    page, server = session
+    assert page.evaluate(JS_VALUE, "Speed V (km/h)") == 150
+    assert page.evaluate(JS_VALUE, "Roughness wavelength (cm)") == 15.6
+    assert page.evaluate(JS_VALUE, "Railpad stiffness (MN/m)") == 700
+    page.get_by_text("is not valid here and was ignored").first.wait_for(timeout=20000)
+    assert page.evaluate(JS_VALUE, "Geometry") == "paper"
+
+
+def test_the_url_follows_the_sliders(session):
+    page, server = session
+    page.evaluate("""() => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === 'Speed V (km/h)');
+                             s.value = 171; s.value_throttled = 171; }""")
+    page.wait_for_function("() => window.location.search.includes('speed_kmh=171')", timeout=20000)
+    assert "pad_stiffness_MN_m=700" in page.evaluate("() => window.location.search")
+
+
+def test_the_campbell_csv_downloads(session):
+    page, server = session
+    button = page.locator(".corrcore-download-campbell-csv").first
+    button.scroll_into_view_if_needed()
+    with page.expect_download(timeout=30000) as info:
+        button.click()
+    text = open(info.value.path()).read()
+    assert info.value.suggested_filename == "campbell.csv"
+    assert text.splitlines()[0] == "branch,direction,harmonic_n,speed_kmh,frequency_hz"
+    assert len(text.splitlines()) > 1000
