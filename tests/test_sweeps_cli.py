@@ -70,6 +70,8 @@ def env(**extra):
       "--scheduler", "localhost"], "not a scheduler address"),
     (["--speeds-kmh", "150:200:2", "--wavelengths-m", "0.05:0.06:2", "--amplitude-m", "1e-5",
       "--params", "/nonexistent/track.json"], "track"),
+    (["--speeds-kmh", "150:200:2", "--wavelengths-m", "0.05:0.06:2", "--amplitude-m", "1e-5",
+      "--geometry", "/nonexistent/wheel.json"], "wheel.json"),
 ])
 def test_bad_input_is_one_line_exit_2(capsys, tmp_path, argv, words):
     code, out, err = run_cli(capsys, *argv, "--out", str(tmp_path / "map.nc"))

@@ -152,7 +152,12 @@ def run(args) -> dict:
               file=sys.stderr)
     print(f"corrcore sweep: {spec.size} points, {checked['total_steps']:.3g} time steps in all", file=sys.stderr)
     with connect(args.scheduler, args.workers) as client:
-        print(f"corrcore sweep: Dask dashboard at {client.dashboard_link}", file=sys.stderr)
+        try:
+            dashboard = client.dashboard_link
+        except Exception:       # a scheduler without a dashboard
+            dashboard = None
+        print(f"corrcore sweep: Dask dashboard at {dashboard or '(none: the scheduler has no dashboard)'}",
+              file=sys.stderr)
         try:
             ds = run_sweep(spec, args.out, client, progress=Progress())
         except KeyboardInterrupt:

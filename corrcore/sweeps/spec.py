@@ -111,6 +111,14 @@ class SweepSpec:
     parameter: str | None = None
     values: tuple = ()
 
+    def __post_init__(self):
+        # one canonical form, so that equal inputs hash equally (tuples of floats, the whole track)
+        from corrcore.track import TrackParameters
+        for name in ("speeds", "wavelengths", "values"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        object.__setattr__(self, "amplitude", float(self.amplitude))
+        object.__setattr__(self, "track", TrackParameters.from_dict(dict(self.track)).to_dict())
+
     # ---- derived ------------------------------------------------------------------------------
     @property
     def shape(self) -> tuple:
@@ -231,6 +239,16 @@ def check_spec(spec: SweepSpec) -> dict:
             low, high, unit, _ = SIMULATION_PARAMETERS[spec.parameter]
             for v in spec.values:
                 check_range(spec.parameter, v, low, high, unit="" if unit == "1" else unit)
+    if spec.geometry is not None:          # the wheelset's build cost and its rim speed limit
+        from corrcore.wheelset.build import estimate_build
+        from corrcore.wheelset.geometry import geometry_from_dict
+        from corrcore.wheelset.model import max_spin
+        geometry = geometry_from_dict(spec.geometry)
+        estimate_build(geometry, names=("the wheelset's element size", "the wheelset's f_max"))
+        v_top = max_spin(geometry) * geometry.contact_points()[0][0]
+        if max(spec.speeds) > v_top:
+            raise InputError(f"speed = {max(spec.speeds) * 3.6:g} km/h is above the wheelset's limit of "
+                             f"{v_top * 3.6:.1f} km/h (rim speed, docs/limits.md)")
     # every parameter value builds valid track and run parameters (their own checks name the field)
     params = [spec.simulation_parameters(0, k) for k in range(spec.shape[2])]
     spacing = spec.spacing()
