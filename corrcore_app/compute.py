@@ -118,6 +118,36 @@ def branch_labels(result) -> list[str]:
     return out
 
 
+def mode_names(result) -> list[str]:
+    """A name per branch for the mode choice, with its harmonic: "n=2: first wheel mode ... (backward)"
+    (unique: branch_labels)."""
+    return [f"n={b.harmonic}: {label}" for label, b in zip(branch_labels(result), result.branches)]
+
+
+def mode_choices(result) -> list[str]:
+    """The mode names of the flexible branches (every branch if none is), ordered by harmonic n, then
+    frequency at rest, then backward before forward."""
+    names = mode_names(result)
+    order = {"backward": 0, "single": 1, "forward": 2}
+    keep = [i for i, b in enumerate(result.branches) if not b.rigid] or list(range(len(names)))
+    keep.sort(key=lambda i: (result.branches[i].harmonic, round(float(result.branches[i].frequency_hz[0]), 6),
+                             order.get(result.branches[i].direction, 1)))
+    return [names[i] for i in keep]
+
+
+def default_mode(result, choices: list[str]) -> str:
+    """The mode shown first: the backward branch of the diagram's first crossing (the paper's B-F for the
+    paper wheelset), else the first choice of the lowest harmonic above 1 (the first split pair)."""
+    names = mode_names(result)
+    by_label = dict(zip(branch_labels(result), names))
+    for crossing in result.crossings:
+        for label in crossing.branches:
+            if by_label.get(label) in choices and "(backward)" in label:
+                return by_label[label]
+    split = [c for c, i in ((c, names.index(c)) for c in choices) if result.branches[i].harmonic >= 2]
+    return (split or choices)[0]
+
+
 def campbell_lines(result) -> dict:
     """Columns for one Bokeh multi_line: xs (km/h), ys (Hz), label, direction, harmonic."""
     labels = branch_labels(result)

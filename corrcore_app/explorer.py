@@ -94,6 +94,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         result = self.state.campbell
         if result is not None:
             self.campbell.set_diagram(C.campbell_lines(result), C.crossing_points(result))
+            self._show_mode()                      # set_diagram clears the selection
 
     @param.depends("state.speed_kmh", watch=True, on_init=True)
     def _show_speed(self) -> None:
@@ -152,6 +153,12 @@ class CorrugationExplorer(pn.viewable.Viewer):
     def _notify(self) -> None:
         if self.state.error and self._doc is not None and not self._closed and pn.state.notifications is not None:
             pn.state.notifications.error(self.state.error, duration=8000)
+
+    @param.depends("state.mode", "state.campbell", watch=True, on_init=True)
+    def _show_mode(self) -> None:
+        """The selected mode's branch highlighted on the Campbell diagram."""
+        index = self.state.mode_index()
+        self.campbell.lines.selected.indices = [] if index is None else [index]
 
     def _on_branch_tap(self, attr, old, new) -> None:
         if new:

@@ -91,7 +91,9 @@ class ExplorerState(ExplorerInputs):
     wheelset_shown = param.Tuple(None, length=4, allow_None=True, precedence=-1,
                                  doc="(geometry, uploaded, model_kind, stress_stiffening) of the results")
     campbell = param.ClassSelector(class_=CampbellResult, default=None, doc="Campbell diagram of the model")
-    branch_labels = param.List([], doc="a unique label per Campbell branch (mode choices: the flexible ones)")
+    branch_labels = param.List([], doc="a unique label per Campbell branch")
+    mode_names = param.List([], doc="a mode name per Campbell branch, with its harmonic (the mode choices: the "
+                                    "flexible ones, compute.mode_choices)")
     receptance_now = param.Dict(None, doc="|Hzz|, |Hxz| (m/N) at the contact at the current speed: f, zz, xz")
     receptance_rest = param.Dict(None, doc="the same at rest (speed 0)")
     receptance_inputs = param.Dict(None, doc="what the receptances are of: model_key, model_kind, "
@@ -223,13 +225,14 @@ class ExplorerState(ExplorerInputs):
 
         def apply(out):
             result, now, rest = out
-            labels = C.branch_labels(result)
-            choices = [lb for lb, b in zip(labels, result.branches) if not b.rigid] or labels
-            keep = self.mode if self.mode in choices else choices[min(len(choices) - 1, 10)]
+            labels, names = C.branch_labels(result), C.mode_names(result)
+            choices = C.mode_choices(result)
+            keep = self.mode if self.mode in choices else C.default_mode(result, choices)
             # a widget of `mode` may pick its first new choice when the choices change: the update below
             # (with events, so every view follows) sets the mode meant
             self.param.mode.objects = choices
             self.param.update(model_key=key, wheelset_shown=selection, campbell=result, branch_labels=labels,
+                              mode_names=names,
                               receptance_now=now, receptance_rest=rest, mode=keep,
                               receptance_inputs=dict(model_key=key, model_kind=kind, stress_stiffening=stress,
                                                      damping_percent=damping, speed_kmh=speed),
@@ -391,13 +394,18 @@ class ExplorerState(ExplorerInputs):
     # -- 3D view ----------------------------------------------------------------------------------
     def select_branch(self, index: int) -> None:
         """Show the mode of Campbell branch ``index`` (what a click on the diagram does)."""
-        if 0 <= index < len(self.branch_labels) and self.branch_labels[index] in self.param.mode.objects:
-            self.mode = self.branch_labels[index]
+        if 0 <= index < len(self.mode_names) and self.mode_names[index] in self.param.mode.objects:
+            self.mode = self.mode_names[index]
 
     def _branch(self):
-        if self.campbell is None or self.mode not in self.branch_labels:
+        index = self.mode_index()
+        return None if index is None else self.campbell.branches[index]
+
+    def mode_index(self) -> int | None:
+        """The Campbell branch of the selected mode, or None."""
+        if self.campbell is None or self.mode not in self.mode_names:
             return None
-        return self.campbell.branches[self.branch_labels.index(self.mode)]
+        return self.mode_names.index(self.mode)
 
     def _scene_job(self):
         """A function computing (SceneMesh, SceneSpec) of the selected mode now, or None."""

@@ -168,17 +168,28 @@ def test_failed_computation_keeps_the_last_good_result(state, monkeypatch):
     assert state.stress_stiffening is True                  # the input is back on what is shown
 
 
+def test_mode_choices_are_ordered_by_harmonic_and_frequency_with_n_in_each_name(state):
+    for geometry in ("paper", "thin-disc"):
+        state.geometry = geometry
+        choices = state.param.mode.objects
+        index = [state.mode_names.index(c) for c in choices]
+        keys = [(state.campbell.branches[i].harmonic, round(float(state.campbell.branches[i].frequency_hz[0]), 6))
+                for i in index]
+        assert keys == sorted(keys) and all(c.startswith(f"n={k[0]}: ") for c, k in zip(choices, keys))
+        assert not any(state.campbell.branches[i].rigid for i in index)
+
+
 def test_selecting_a_campbell_branch_selects_its_mode(state):
     index = next(i for i, b in enumerate(state.campbell.branches) if b.harmonic == 1 and not b.rigid)
     state.select_branch(index)
-    assert state.mode == state.branch_labels[index]
+    assert state.mode == state.mode_names[index] and state.mode_index() == index
 
 
 def test_scene_shows_waves_running_in_opposite_directions(state):
     state.speed_kmh = 100.0
     assert state.scene is None                              # no 3D view asked for: nothing computed
     state.show_3d = True
-    state.mode = next(lb for lb, b in zip(state.branch_labels, state.campbell.branches) if b.harmonic == 2)
+    state.mode = next(lb for lb, b in zip(state.mode_names, state.campbell.branches) if b.harmonic == 2)
     back, fwd = state.scene.views
     assert back.sign == -1 and fwd.sign == 1 and back.omega < 0 < fwd.omega
     assert abs(fwd.omega) > abs(back.omega)       # forward above backward in the fixed frame
@@ -331,7 +342,7 @@ def test_the_view_shows_the_state_and_sets_its_inputs(state):
     assert np.array_equal(view.receptance.now.data["xz"], state.receptance_now["xz"])
     index = next(i for i, b in enumerate(state.campbell.branches) if b.harmonic == 1 and not b.rigid)
     view.campbell.lines.selected.indices = [index]          # what the TapTool does in the browser
-    assert state.mode == state.branch_labels[index]
+    assert state.mode == state.mode_names[index]
     asyncio.run(state.run_study())
     assert len(view.study_plot.source.data["xs"]) == 7
 
@@ -350,12 +361,16 @@ def test_the_mode_widget_and_the_scene_agree_after_a_geometry_change(paper_model
         state = view.state
         select = next(w for w in page.main[0].select(pn.widgets.Select) if w.name.startswith("Mode"))
         first = state.mode
-        assert first == state.param.mode.objects[10] and select.value == first
-        assert state.scene.views[0].label.startswith(first.rsplit(" (", 1)[0])
+        assert first == C.default_mode(state.campbell, state.param.mode.objects) and select.value == first
+        assert first.startswith("n=2: first wheel mode") and first.endswith("(backward)")   # of B-F
+        label = lambda: state.branch_labels[state.mode_index()]                              # noqa: E731
+        assert state.scene.views[0].label.startswith(label().rsplit(" (", 1)[0])
+        assert view.campbell.lines.selected.indices == [state.mode_index()]      # highlighted on the diagram
         state.geometry = "thin-disc"
         engine.run_pending()
         assert state.model_key == "thin-disc" and select.value == state.mode
         assert list(select.values) == state.param.mode.objects and state.scene_mesh.key == "thin-disc"
-        assert state.scene.views[0].label.startswith(state.mode.rsplit(" (", 1)[0])
+        assert state.scene.views[0].label.startswith(label().rsplit(" (", 1)[0])
+        assert view.campbell.lines.selected.indices == [state.mode_index()]
     finally:
         view.end_session()
