@@ -148,6 +148,44 @@ def default_mode(result, choices: list[str]) -> str:
     return (split or choices)[0]
 
 
+def split_readout(result, index: int, speed_kmh: float, r0: float) -> dict | None:
+    """The forward - backward split of the pair of Campbell branch ``index`` at ``speed_kmh`` (Hz,
+    interpolated on the diagram's speeds) against the thin-disc value 2 n Omega / (2 pi) (an out-of-plane
+    field of a thin disc splits exactly +- n Omega in the fixed frame; docs/theory.md); None for a single
+    (n = 0) mode or one without its partner. ``r0``: rolling radius (m), V = Omega r0."""
+    b = result.branches[index]
+    labels = branch_labels(result)
+    mine = labels[index]
+    if b.direction not in ("forward", "backward"):
+        return None
+    other = mine.replace("(backward)", "(forward)") if b.direction == "backward" else \
+        mine.replace("(forward)", "(backward)")
+    if other not in labels:
+        return None
+    pair = {b.direction: b, result.branches[labels.index(other)].direction: result.branches[labels.index(other)]}
+    if set(pair) != {"forward", "backward"}:
+        return None
+    v = np.asarray(result.speed_kmh, float)
+    f_f = float(np.interp(speed_kmh, v, pair["forward"].frequency_hz))
+    f_b = float(np.interp(speed_kmh, v, pair["backward"].frequency_hz))
+    omega = speed_kmh * KMH / r0
+    thin = 2 * b.harmonic * omega / (2 * np.pi)
+    return {"harmonic": b.harmonic, "forward_hz": f_f, "backward_hz": f_b, "split_hz": f_f - f_b,
+            "thin_disc_hz": thin, "ratio": (f_f - f_b) / thin if thin > 0 else float("nan")}
+
+
+def split_text(result, index: int | None, speed_kmh: float, r0: float) -> str:
+    """One Markdown line on the selected pair's split (split_readout), '' without a mode."""
+    if result is None or index is None:
+        return ""
+    r = split_readout(result, index, speed_kmh, r0)
+    if r is None:
+        return "A single mode (n = 0, or without a travelling partner): it does not split."
+    return (f"**Split of the n = {r['harmonic']} pair** at {speed_kmh:.0f} km/h: forward - backward = "
+            f"{r['split_hz']:.2f} Hz ({r['forward_hz']:.1f} - {r['backward_hz']:.1f} Hz); thin disc 2 n Omega / 2 pi "
+            f"= {r['thin_disc_hz']:.2f} Hz (measured / thin disc = {r['ratio']:.2f}).")
+
+
 def campbell_lines(result) -> dict:
     """Columns for one Bokeh multi_line: xs (km/h), ys (Hz), label, direction, harmonic."""
     labels = branch_labels(result)

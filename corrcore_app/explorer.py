@@ -191,6 +191,13 @@ class CorrugationExplorer(pn.viewable.Viewer):
         except Exception:
             return "localhost"
 
+    def _split_text(self, mode, speed_kmh, campbell) -> str:
+        """The selected pair's split (compute.split_text); the model is in memory once its diagram shows."""
+        if campbell is None or self.state.model_key is None:
+            return ""
+        r0 = C.rolling_radius(C.wheelset_model(self.state.model_key))
+        return C.split_text(campbell, self.state.mode_index(), speed_kmh, r0)
+
     def view3d(self):
         """The session's own 3D view: a viser server of its own (corrcore_app.viewer3d.open_hub)."""
         from corrcore_app.viewer3d import open_hub, viser_url
@@ -202,13 +209,16 @@ class CorrugationExplorer(pn.viewable.Viewer):
                              sizing_mode="stretch_width", height=450)
         caption = pn.pane.Markdown(pn.bind(scene_caption, self.state.param.scene),
                                    css_classes=["corrcore-scene-caption"], sizing_mode="stretch_width")
+        split = pn.pane.Markdown(pn.bind(self._split_text, self.state.param.mode, self.state.param.speed_kmh,
+                                         self.state.param.campbell), css_classes=["corrcore-split"],
+                                 sizing_mode="stretch_width")
         controls = pn.Param(self.state.param, parameters=["mode", "both_waves", "amplitude_percent", "playing",
                                                           "color_by_displacement"], show_name=False,
                             sizing_mode="stretch_width")
         self._scene_options()
         self._show_scene()
         self.state.show_3d = True
-        return pn.Column(frame, caption, controls, sizing_mode="stretch_width")
+        return pn.Column(frame, caption, split, controls, sizing_mode="stretch_width")
 
     # -- growth map -----------------------------------------------------------------------------------
     def growth_panel(self):
