@@ -203,14 +203,16 @@ def wear_steps(inputs: WearInputs, cancelled=lambda: False):
 
 def _next_profile(queue, evolving, cancelled):
     """The next piece of the evolution's queue; None if cancelled. The evolution's error is raised;
-    its end without the piece is an error too."""
+    its end without the piece is an error too. (The queue is asked for its size, not waited on with a
+    timeout: the scheduler logs every such timeout as an error.)"""
+    import time
+
     from corrcore_app.dask_engine import POLL_SECONDS
     while not cancelled():
-        try:
-            return queue.get(timeout=POLL_SECONDS)
-        except TimeoutError:
-            if evolving.done() and queue.qsize() == 0:
-                done = evolving.result()           # raises the task's error
-                raise RuntimeError(f"the wear evolution ended after {done} simulations without sending them "
-                                   "all") from None
+        if queue.qsize():
+            return queue.get()
+        if evolving.done() and not queue.qsize():
+            done = evolving.result()           # raises the task's error
+            raise RuntimeError(f"the wear evolution ended after {done} simulations without sending them all")
+        time.sleep(POLL_SECONDS)
     return None

@@ -1,0 +1,97 @@
+"""The sweep panel: the time-domain growth map of a SweepRun beside the linear map, on one colour scale.
+
+Three HoloViews plots over speed (km/h) x wavelength (cm), each a ``hv.DynamicMap`` on the run
+objects' parameters: the linear map (``growth_map.result``, an ``hv.Image``) with the sweep's points
+marked; the sweep's time-simulation growth at its points (``hv.Points`` coloured by it); and the
+difference time - linear at those points. All three in ``corrcore_app.growth.GROWTH_UNIT`` with the
+linear map's colour limit (``growth_map.result["colour_limit"]``), diverging colours with 0 neutral.
+This only draws: :class:`corrcore_app.sweep_run.SweepRun` computes.
+"""
+
+from __future__ import annotations
+
+import holoviews as hv
+import numpy as np
+import panel as pn
+from holoviews import streams
+
+from corrcore_app import growth as G
+
+hv.extension("bokeh", logo=False)
+
+SPEED = hv.Dimension("speed_kmh", label="Speed V", unit="km/h")
+WAVELENGTH = hv.Dimension("wavelength_cm", label="Roughness wavelength", unit="cm")
+GROWTH = hv.Dimension("growth", label="Growth", unit=G.GROWTH_UNIT)
+HEIGHT = 340
+
+
+def colour_limit(growth_result) -> float:
+    """The linear map's colour limit (GROWTH_UNIT), 1 before the first map."""
+    return float(growth_result["colour_limit"]) if growth_result else 1.0
+
+
+def sweep_points(ds, variable: str) -> dict:
+    """Columns speed_kmh, wavelength_cm and ``variable`` of every computed point of the sweep ``ds``."""
+    if ds is None or variable not in ds:
+        return {SPEED.name: [], WAVELENGTH.name: [], GROWTH.name: []}
+    v, lam = np.meshgrid(ds["speed_kmh"].values, 100 * ds["wavelength_m"].values, indexing="ij")
+    values = ds[variable].values
+    keep = np.isfinite(values)
+    return {SPEED.name: v[keep], WAVELENGTH.name: lam[keep], GROWTH.name: values[keep]}
+
+
+def _linear(growth_result, ds):
+    limit = colour_limit(growth_result)
+    if growth_result is None:
+        grid = np.full((2, 2), np.nan)
+        image = hv.Image(((10.0, 300.0), (3.0, 30.0), grid), kdims=[SPEED, WAVELENGTH], vdims=[GROWTH])
+    else:
+        image = hv.Image((growth_result["speed_kmh"], growth_result["wavelength_cm"], growth_result["growth"]),
+                         kdims=[SPEED, WAVELENGTH], vdims=[GROWTH])
+    image = image.opts(cmap="RdBu_r", clim=(-limit, limit), colorbar=False, tools=["hover"],
+                       clipping_colors={"NaN": "#eeeeee"}, title="Linear model")
+    marks = hv.Points(sweep_points(ds, "time_growth"), kdims=[SPEED, WAVELENGTH], vdims=[GROWTH]).opts(
+        marker="x", size=8, color="black")
+    return image * marks
+
+
+def _points(ds, growth_result, variable: str, title: str):
+    limit = colour_limit(growth_result)
+    return hv.Points(sweep_points(ds, variable), kdims=[SPEED, WAVELENGTH], vdims=[GROWTH]).opts(
+        color=GROWTH.name, cmap="RdBu_r", clim=(-limit, limit), size=18, marker="square", line_color="black",
+        colorbar=True, clabel=f"Growth ({G.GROWTH_UNIT})", tools=["hover"], title=title, padding=0.15)
+
+
+def sweep_panel(sweep_run, growth_map, start=None):
+    """The sweep card's content for ``sweep_run`` (a SweepRun) and ``growth_map`` (a GrowthMap):
+    Run / Cancel (``start``: what the Run button calls, e.g. the state's run_sweep; without it no
+    buttons), progress, status and the three plots (module docstring)."""
+    both = [streams.Params(sweep_run, ["result"], rename={"result": "ds"}),
+            streams.Params(growth_map, ["result"], rename={"result": "growth_result"})]
+    linear = hv.DynamicMap(lambda ds, growth_result: _linear(growth_result, ds), streams=both)
+    time_map = hv.DynamicMap(lambda ds, growth_result: _points(ds, growth_result, "time_growth",
+                                                               "Time simulation"), streams=both)
+    difference = hv.DynamicMap(lambda ds, growth_result: _points(ds, growth_result, "difference",
+                                                                 "Time - linear"), streams=both)
+    plots = (linear + time_map + difference).opts(hv.opts.Layout(shared_axes=True),
+                                                  hv.opts.Image(responsive=True, height=HEIGHT),
+                                                  hv.opts.Points(responsive=True, height=HEIGHT))
+    about = pn.pane.Markdown(
+        "**Time-domain growth map** (`corrcore.sweeps`, docs/sweeps.md): one coupled time simulation per point "
+        "(lead-in and one passage over a 10 um roughness) on the app's Dask workers, beside the linear model "
+        f"at the same points, on the linear map's colour scale ({G.GROWTH_UNIT}).", sizing_mode="stretch_width")
+    progress = pn.indicators.Progress(value=sweep_run.param.progress.rx.pipe(lambda p: int(100 * (p or 0.0))),
+                                      max=100, visible=sweep_run.param.progress.rx.is_not(None),
+                                      sizing_mode="stretch_width", css_classes=["corrcore-sweep-progress"])
+    status = pn.pane.Markdown(sweep_run.param.status, css_classes=["corrcore-sweep-status"])
+    parts = [about]
+    if start is not None:
+        run = pn.widgets.Button(label="Run time-domain map", color="success", css_classes=["corrcore-sweep-run"],
+                                disabled=sweep_run.param.running)
+        cancel = pn.widgets.Button(label="Cancel", color="warning", css_classes=["corrcore-sweep-cancel"],
+                                   disabled=sweep_run.param.running.rx.not_())
+        run.on_click(start)
+        cancel.on_click(sweep_run.cancel)
+        parts.append(pn.Row(run, cancel))
+    pane = pn.pane.HoloViews(plots, sizing_mode="stretch_width", css_classes=["corrcore-sweep-maps"])
+    return pn.Column(*parts, progress, status, pane, sizing_mode="stretch_width")
