@@ -23,6 +23,7 @@ Nothing here computes; no Panel import. Limits: docs/limits.md, "The app".
 
 from __future__ import annotations
 
+import atexit
 import logging
 import os
 import threading
@@ -85,6 +86,7 @@ def client():
                               "distributed.nanny.environ": environ}):
             _cluster = local_cluster(worker_count())
         _client = Client(_cluster, set_as_default=False)
+        atexit.register(shutdown)       # scripts and notebooks; the server calls it at its exit
         return _client
 
 

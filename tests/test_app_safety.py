@@ -1,11 +1,11 @@
 """The app survives its users, in Python without a browser.
 
-New wheelset models are built in a child process under memory and time limits and reach the app
-through the model cache; a refused or failed build sets the state's error (the page's alert), keeps
+New wheelset models are built as tasks on the app's Dask workers (corrcore_app.dask_engine) under
+memory and time limits; a refused or failed build sets the state's error (the page's alert), keeps
 the last good model and puts the geometry input back on the geometry shown. Only InputError reads as the user's
 mistake. The process-wide run cache is bounded in bytes, least recently used first out, and hands
-out copies. Ending a session ends its wear run at once. tests/test_app_browser.py drives the same
-through the served page.
+out copies. Ending a session ends its wear run at once and frees its workers. tests/test_app_browser.py
+drives the same through the served page.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ import time
 
 import numpy as np
 import pytest
-from _app_server import child_processes
 
 from corrcore.errors import InputError
 from corrcore_app import compute as C
@@ -32,8 +31,15 @@ def shaft(radius: float, length: float = 0.8) -> bytes:
         {"y_min": -length / 2, "y_max": length / 2, "r_min": 0.0, "r_max": radius}]}).encode()
 
 
+@pytest.fixture(scope="module")
+def client(paper_model):
+    """The app's Dask client, started before the timed tests (its start takes 2 - 5 s)."""
+    from corrcore_app import dask_engine
+    return dask_engine.client()
+
+
 @pytest.fixture()
-def state(paper_model):
+def state(paper_model, client):
     from corrcore_app.state import ExplorerState
     return ExplorerState().initialise()
 
@@ -44,9 +50,9 @@ def _shown(state):
 
 # -- builds outside the server process -----------------------------------------------------------
 
-def test_a_new_model_is_built_in_a_child_process_and_read_from_the_cache(state, monkeypatch):
+def test_a_new_model_is_built_on_a_worker_and_kept_in_the_cache(state, monkeypatch):
     """The server process never builds: with build_model broken here, an upload still gets its model
-    (built by the child into the model cache, then read from the .npz)."""
+    (built by a Dask worker, which writes it into the model cache)."""
     import corrcore.wheelset.build as build
     import corrcore.wheelset.cache as cache
 
@@ -60,37 +66,61 @@ def test_a_new_model_is_built_in_a_child_process_and_read_from_the_cache(state, 
     assert list(cache.cache_dir().glob("wheelset-*.npz"))
 
 
-def test_an_upload_over_the_element_limit_is_refused_and_the_shown_geometry_stays(state):
-    """Refused before any process starts; the error names the limit, the geometry input reads the
-    geometry the results show and the results are unchanged."""
-    state.geometry = "ring"
+def _build_tasks(client) -> list:
+    """Build tasks the scheduler holds."""
+    return [k for keys in client.processing().values() for k in keys if "wheelset-build" in str(k)]
+
+
+def test_an_upload_over_the_element_limit_is_refused_and_the_shown_geometry_stays(state, monkeypatch, client):
+    """Refused by the size check, before a build is set up (no limits read, no process started; the
+    time it takes is a figure of benchmarks/bench_app.py); the error names the limit, the geometry
+    input reads the geometry the results show and the results are unchanged."""
+    import corrcore_app.builds as builds
+    state.geometry = "ring"                # built (if new) before the count starts
+    set_up = []
+    build_limits = builds.build_limits
+    monkeypatch.setattr(builds, "build_limits", lambda: set_up.append(1) or build_limits())
     before = _shown(state)
-    t0 = time.perf_counter()
     state.upload(json.dumps({"material": STEEL, "rectangles": [
         {"y_min": -100, "y_max": 100, "r_min": 0, "r_max": 100}]}).encode())
-    assert time.perf_counter() - t0 < 3.0
     assert "exceeds the limit" in state.error
+    assert set_up == [], "a build was set up for a refused size"
+    assert _build_tasks(client) == []
     assert state.geometry == "ring" and "uploaded" not in state.param.geometry.objects
     assert _shown(state) == before
 
 
-def test_a_build_over_the_time_limit_is_stopped(state, monkeypatch):
+def test_a_build_over_the_time_limit_is_stopped(state, monkeypatch, client):
+    """The build (about 1000 elements: 10 s) is stopped at the 1 s limit: the error names the limit,
+    its task is cancelled (its worker restarted), and it stored no model (it did not run to its end). How soon after the
+    limit it stops is a figure of benchmarks/bench_app.py."""
+    import corrcore_app.builds as builds
+    from corrcore.wheelset import geometry_from_dict
+    from corrcore.wheelset.build import DEFAULT_ELEMENT_SIZE, DEFAULT_F_MAX_HZ
+    from corrcore.wheelset.cache import find_cached_model
     monkeypatch.setenv("CORRCORE_APP_BUILD_SECONDS", "1")
     before = _shown(state)
-    t0 = time.perf_counter()
-    state.upload(shaft(0.5, 0.85))        # about 1000 elements: 10 s
-    assert time.perf_counter() - t0 < 4.0
+    state.upload(shaft(0.5, 0.85))
     assert "time limit (CORRCORE_APP_BUILD_SECONDS) of 1 s" in state.error
+    assert _build_tasks(client) == []                  # cancelled: gone from the scheduler
+    solid = geometry_from_dict(json.loads(shaft(0.5, 0.85)))
+    assert find_cached_model(solid, DEFAULT_ELEMENT_SIZE, DEFAULT_F_MAX_HZ, folder=builds.handover_folder()) is None
     assert state.geometry == "paper" and _shown(state) == before
 
 
-def test_a_build_over_the_memory_limit_is_stopped(state, monkeypatch):
-    """RLIMIT_AS in the child: the allocation fails there (MemoryError), the server is untouched."""
-    monkeypatch.setenv("CORRCORE_APP_BUILD_MEMORY_MB", "500")
+def test_a_build_over_the_memory_limit_is_stopped(state, monkeypatch, client):
+    """A soft RLIMIT_AS on the worker while it builds: the allocation fails there (MemoryError), the
+    worker lives on (and builds the next model), the server is untouched."""
+    monkeypatch.setenv("CORRCORE_APP_BUILD_MEMORY_MB", "100")
     before = _shown(state)
-    state.upload(shaft(0.5, 0.81))        # about 1000 elements: like the paper wheelset, 0.8 GB
-    assert "memory limit (CORRCORE_APP_BUILD_MEMORY_MB) of 0.488 GiB" in state.error
+    workers = set(client.scheduler_info()["workers"])
+    state.upload(shaft(0.5, 0.81))        # about 1000 elements: like the paper wheelset, 0.3 GB resident
+    assert "memory limit (CORRCORE_APP_BUILD_MEMORY_MB) of 0.0977 GiB" in state.error
     assert state.geometry == "paper" and _shown(state) == before
+    assert set(client.scheduler_info()["workers"]) == workers           # no worker was lost
+    monkeypatch.delenv("CORRCORE_APP_BUILD_MEMORY_MB")
+    state.upload(shaft(0.063))
+    assert state.error == "" and state.geometry == "uploaded"
 
 
 def test_after_a_failed_upload_a_good_one_still_shows(state, monkeypatch):
@@ -134,15 +164,15 @@ def test_a_user_error_is_shown_as_it_is(state):
     assert "rectangles" in state.error and not state.error.startswith("Internal error")
 
 
-def test_a_child_failure_names_the_job_and_keeps_the_traceback():
-    from corrcore_app.jobs import JobError, JobLimits, _error
-    limits = JobLimits(2**30, 10.0, ("memory limit (M)", "time limit (T)"))
-    exc = _error({"input": False, "type": "ZeroDivisionError", "message": "division by zero",
-                  "traceback": "Traceback (most recent call last): ..."}, "the wheelset build", limits)
-    assert isinstance(exc, JobError) and "the wheelset build failed: ZeroDivisionError" in str(exc)
-    assert exc.child_traceback.startswith("Traceback")
-    user = _error({"input": True, "type": "InputError", "message": "density = 0", "traceback": ""}, "x", limits)
-    assert isinstance(user, InputError) and str(user) == "density = 0"
+def test_a_build_tasks_errors_keep_their_type(client):
+    """Across the engine, the user's mistake stays an InputError (shown as it is) and a bug stays the
+    bug (shown as an internal error and logged)."""
+    from corrcore_app.builds import build_task
+    with pytest.raises(InputError, match="rectangles"):
+        client.submit(build_task, {"material": STEEL, "rectangles": []}, 0.02, 400.0, 2**30, pure=False).result()
+    geometry = json.loads(shaft(0.06))
+    with pytest.raises(TypeError):                     # a bug of the caller: no memory limit given
+        client.submit(build_task, geometry, 0.02, 400.0, None, pure=False).result()
 
 
 # -- the process-wide run cache ----------------------------------------------------------------------
@@ -194,9 +224,13 @@ def test_a_replayed_run_is_a_copy_per_session():
 
 # -- a session's end ends its runs ---------------------------------------------------------------
 
-def test_ending_the_session_ends_its_wear_run_at_once(state):
+def _wear_tasks(client) -> int:
+    return sum(1 for keys in client.processing().values() for k in keys if "wear-" in str(k))
+
+
+def test_ending_the_session_ends_its_wear_run_at_once(state, client):
     """What a closed tab does (the websocket's ConnectionLost calls the view's end_session): the wear
-    process ends within a poll, and the state computes nothing more."""
+    run ends within a poll, its tasks leave the scheduler, and the state computes nothing more."""
     from corrcore_app.explorer import CorrugationExplorer
     view = CorrugationExplorer(state=state, viewer3d=False)
     state.param.update(wavelength_cm=11.0, speed_kmh=142.0, n_simulations=50, wear_factor=1000.0)
@@ -204,7 +238,7 @@ def test_ending_the_session_ends_its_wear_run_at_once(state):
 
     async def scenario():
         run = asyncio.ensure_future(state.run_wear())
-        while not child_processes():                      # the wear process is up and working
+        while not _wear_tasks(client):                    # the wear tasks are up and working
             await asyncio.sleep(0.05)
         await asyncio.sleep(1.0)
         timing["t0"] = time.perf_counter()
@@ -215,7 +249,7 @@ def test_ending_the_session_ends_its_wear_run_at_once(state):
     asyncio.run(scenario())
     print(f"wear run ended {timing['dt']:.2f} s after the session ended")
     assert timing["dt"] < 2.0, f"the wear run took {timing['dt']:.1f} s to end"
-    assert child_processes() == []
+    assert _wear_tasks(client) == 0
     assert "Cancelled after 0 of 50" in state.wear.status and not state.wear.running
     assert asyncio.run(state.run_wear()) == [] and "Cancelled" in state.wear.status   # refused: ended
     receptance = state.receptance_now
