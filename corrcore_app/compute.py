@@ -97,13 +97,32 @@ def _kind(model_kind: str) -> str:
     return MODEL_KINDS[model_kind]
 
 
+@functools.lru_cache(maxsize=16)
+def speed_max_kmh(key: str) -> float:
+    """Top of the speed range for a geometry (km/h): SPEED_RANGE_KMH's 300 km/h, or, where the thin-disc
+    estimate of the lowest critical speed (a backward n >= 2 wave standing still in the fixed frame,
+    Omega_c = omega_0 / n at rest) is below 500 km/h, twice that estimate (the centrifugal stiffening
+    raises the real one: thin disc 302 km/h estimated, 471 km/h on its Campbell diagram), rounded up to
+    50 km/h and at most the model's rim speed limit (docs/limits.md)."""
+    from corrcore.cli._wheelset_args import max_speed_kmh
+    model = wheelset_model(key)
+    r0 = rolling_radius(model)
+    rates = [2 * math.pi * row["frequency_hz"] / row["harmonic"] for row in model.modes_table()
+             if not row["rigid"] and row["harmonic"] >= 2]
+    critical = min(rates, default=math.inf) * r0 / KMH
+    if critical >= 500.0:
+        return SPEED_RANGE_KMH[1]
+    return float(min(max_speed_kmh(model.geometry), 50.0 * math.ceil(2 * critical / 50.0)))
+
+
 @functools.lru_cache(maxsize=32)
 def campbell_diagram(key: str, model_kind: str = "rotating flexible", stress_stiffening: bool = True,
-                     n_speeds: int = CAMPBELL_SPEEDS, speed_max_kmh: float = SPEED_RANGE_KMH[1]):
-    """CampbellResult over 0 .. speed_max_kmh for a geometry key (memoised)."""
+                     n_speeds: int = CAMPBELL_SPEEDS, top_kmh: float | None = None):
+    """CampbellResult over 0 .. top_kmh (default speed_max_kmh(key)) for a geometry key (memoised)."""
     from corrcore.wheelset import campbell
     model = wheelset_model(key)
-    speeds = np.linspace(0.0, speed_max_kmh, int(n_speeds)) * KMH / rolling_radius(model)
+    top = speed_max_kmh(key) if top_kmh is None else top_kmh
+    speeds = np.linspace(0.0, top, int(n_speeds)) * KMH / rolling_radius(model)
     return campbell(model, speeds, f_max_hz=CAMPBELL_F_MAX_HZ, stress_stiffening=stress_stiffening,
                     model_kind=_kind(model_kind))
 

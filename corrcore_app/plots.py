@@ -65,6 +65,8 @@ class CampbellPlot:
         self.crossings.data = {**crossings, "dy": label_offsets(crossings["speed_kmh"], crossings["frequency_hz"])}
         top = max((float(np.max(y)) for y in lines["ys"] if len(y)), default=460.0)
         self.figure.y_range.start, self.figure.y_range.end = 0.0, 1.05 * top
+        right = max((float(np.max(x)) for x in lines["xs"] if len(x)), default=SPEED_RANGE_KMH[1])
+        self.figure.x_range.start, self.figure.x_range.end = 0.0, right
 
     def set_speed(self, speed_kmh: float) -> None:
         self.speed.location = float(speed_kmh)

@@ -20,7 +20,6 @@ Runs: :attr:`~ExplorerState.study` (:class:`corrcore_app.runs.TrackStudy`) and
 
 from __future__ import annotations
 
-import functools
 import logging
 
 import param
@@ -33,7 +32,7 @@ from corrcore_app.engine import Engine
 from corrcore_app.inputs import STUDY_FACTORS, TRACK_INPUTS, ExplorerInputs
 from corrcore_app.runner import RunCache
 from corrcore_app.runs import TrackStudy, WearRun
-from corrcore_app.viewer3d import SceneMesh, SceneSpec
+from corrcore_app.viewer3d import SceneMesh, SceneSpec, scene_model
 
 log = logging.getLogger(__name__)
 
@@ -46,18 +45,6 @@ COMPUTING = {"wheelset": "wheelset model and Campbell diagram", "receptance": "w
              "track": "track receptance", "scene": "3D scene", "growth": "growth-rate map",
              "growth_fine": "growth-rate map (fine grid)", "growth_point": "growth at the operating point"}
 """What each kind of background computation computes, in the user's words."""
-
-
-@functools.lru_cache(maxsize=4)
-def scene_model(key: str):
-    """(ModeAnimator, SceneMesh) of the model of geometry ``key`` (a second or so when new)."""
-    from corrcore.wheelset.shapes3d import ModeAnimator
-    from corrcore_app.viewer3d import surface_vertices
-    model = C.wheelset_model(key)
-    vertices, faces = surface_vertices(model, key)
-    contact = max(model.geometry.contact_points(), key=lambda p: p[1])
-    mesh = SceneMesh(key, vertices, faces, float(model.geometry.r_outer), (float(contact[0]), float(contact[1])))
-    return ModeAnimator(model, vertices), mesh
 
 
 LANES = {"wheelset": "wheelset", "track": "track", "growth": "growth", "growth_fine": "growth",
@@ -231,6 +218,11 @@ class ExplorerState(ExplorerInputs):
             # a widget of `mode` may pick its first new choice when the choices change: the update below
             # (with events, so every view follows) sets the mode meant
             self.param.mode.objects = choices
+            top = float(result.speed_kmh[-1])                # the speed range follows the geometry
+            if self.param.speed_kmh.bounds[1] != top:
+                self.param.speed_kmh.bounds = (0.0, top)
+                self.param.update(speed_kmh=min(self.speed_kmh, top))
+                self._set_excitation()
             self.param.update(model_key=key, wheelset_shown=selection, campbell=result, branch_labels=labels,
                               mode_names=names,
                               receptance_now=now, receptance_rest=rest, mode=keep,
@@ -318,7 +310,7 @@ class ExplorerState(ExplorerInputs):
         try:
             values = {"excitation_hz": C.excitation_hz(self.speed_kmh, self.wavelength_cm)}
             if line:
-                values["excitation"] = C.excitation_line(self.wavelength_cm)
+                values["excitation"] = C.excitation_line(self.wavelength_cm, (0.0, self.param.speed_kmh.bounds[1]))
         except InputError as exc:
             self.report(exc)
             return False

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import atexit
 import dataclasses
+import functools
 import os
 import pathlib
 import threading
@@ -365,3 +366,15 @@ def announce() -> str:
     host = os.environ.get("CORRCORE_VISER_HOST", DEFAULT_HOST)
     return (f"Corrugation Explorer: 3D views (viser), one server per browser session, on {host} "
             f"from port {port} on")
+
+
+@functools.lru_cache(maxsize=4)
+def scene_model(key: str):
+    """(ModeAnimator, SceneMesh) of the model of geometry ``key`` (a second or so when new)."""
+    from corrcore.wheelset.shapes3d import ModeAnimator
+    from corrcore_app import compute as C
+    model = C.wheelset_model(key)
+    vertices, faces = surface_vertices(model, key)
+    contact = max(model.geometry.contact_points(), key=lambda p: p[1])
+    mesh = SceneMesh(key, vertices, faces, float(model.geometry.r_outer), (float(contact[0]), float(contact[1])))
+    return ModeAnimator(model, vertices), mesh

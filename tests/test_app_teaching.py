@@ -44,3 +44,25 @@ def test_single_modes_have_no_split_and_say_so():
     assert "does not split" in C.split_text(result, single, 100.0, 0.46)
     pair = names.index(next(c for c in C.mode_choices(result) if c.startswith("n=2")))
     assert "Split of the n = 2 pair" in C.split_text(result, pair, 100.0, 0.46)
+
+
+def test_the_speed_range_follows_the_geometry(paper_model):
+    """The thin disc's critical speed (its n = 2 backward wave stands still in the fixed frame at about
+    471 km/h) is inside its speed range; the paper wheelset keeps 0 - 300 km/h."""
+    import numpy as np
+
+    from corrcore_app.state import ExplorerState
+    state = ExplorerState().initialise()
+    assert state.param.speed_kmh.bounds == (0.0, 300.0)
+    state.speed_kmh = 250.0
+    state.geometry = "thin-disc"
+    top = state.param.speed_kmh.bounds[1]
+    assert top == C.speed_max_kmh("thin-disc") > 471 and state.campbell.speed_kmh[-1] == pytest.approx(top)
+    assert state.excitation["x"][-1] == pytest.approx(top) and state.speed_kmh == 250.0
+    back = next(b for b in state.campbell.branches if b.harmonic == 2 and b.direction == "backward")
+    f = np.abs(np.asarray(back.frequency_hz))
+    v_zero = float(state.campbell.speed_kmh[int(np.argmin(f))])
+    assert 440 < v_zero < 500 and f.min() < 5.0   # the diagram's own critical speed, about 471 km/h
+    state.speed_kmh = 600.0
+    state.geometry = "paper"
+    assert state.param.speed_kmh.bounds == (0.0, 300.0) and state.speed_kmh == 300.0
