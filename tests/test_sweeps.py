@@ -260,3 +260,20 @@ def test_bad_sweeps_are_refused_before_any_work(changes, words):
     with pytest.raises(InputError, match=words) as info:
         check_spec(make_spec(**changes))
     assert "\n" not in str(info.value)
+
+
+def _model_cache_counts():
+    from corrcore.sweeps.point import _track, _wheelset
+    return _wheelset.cache_info()._asdict(), _track.cache_info()._asdict()
+
+
+def test_models_are_built_once_per_worker_and_reused(client, reference):
+    """Run last in this module: every point above used the paper wheelset and two tracks (Table 1's
+    8-bay ring, and with the softer pad): each worker built each at most once and reused it."""
+    counts = client.run(_model_cache_counts)
+    calls = hits = 0
+    for wheelset, track in counts.values():
+        assert wheelset["misses"] <= 1 and track["misses"] <= 2
+        calls += track["hits"] + track["misses"]
+        hits += track["hits"]
+    assert calls >= 10 and hits >= calls - 4            # 2 workers x 2 tracks built, the rest reused
