@@ -212,7 +212,7 @@ def check_spec(spec: SweepSpec) -> dict:
     n_points = len(spec.speeds) * len(spec.wavelengths) * max(len(spec.values), 1)
     if n_points > MAX_POINTS:
         raise InputError(f"the sweep has {n_points:,} points (speeds x wavelengths x parameter values), more than "
-                         f"the limit of {MAX_POINTS:,} (docs/limits.md): use coarser grids")
+                         f"the limit of {MAX_POINTS:,} (docs/sweeps.md, \"Limits\"): use coarser grids")
     if not spec.speeds or not spec.wavelengths:
         raise InputError("the sweep needs at least one speed and one wavelength")
     for v in spec.speeds:
@@ -283,7 +283,7 @@ def check_spec(spec: SweepSpec) -> dict:
     total = float(steps.sum())
     if total > MAX_SWEEP_STEPS:
         raise InputError(f"the sweep needs {total:.3g} time steps in all, more than the limit of "
-                         f"{MAX_SWEEP_STEPS:.3g} (docs/limits.md): use fewer points or a smaller lead-in")
+                         f"{MAX_SWEEP_STEPS:.3g} (docs/sweeps.md, \"Limits\"): use fewer points or a smaller lead-in")
     if not math.isfinite(total):
         raise InputError("the sweep's work estimate is not finite: check the speeds and dt")
     return {"bays": bays, "lead_in": lead, "steps": steps, "total_steps": total}
