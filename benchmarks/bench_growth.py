@@ -45,3 +45,23 @@ def run():
     cmd_b = cmd + ["--bays", "11"]
     yield "corrcore growth process, 61 x 121, --bays 11, warm", best_of(
         lambda: subprocess.run(cmd_b, capture_output=True, check=True), 2), "s"
+
+    # the app's growth map after a track change (corrcore_app.growth: a new model, then the coarse
+    # grid shown, then the fine grid): what "follows the parameters" costs on the server
+    import dataclasses
+
+    from corrcore_app import compute as C
+    from corrcore_app import growth as G
+    base = G.GrowthInputs("paper", "rotating flexible", True, 0.1, C.TrackInputs())
+    G.growth_map(base, "coarse")                                     # the wheelset model in memory
+    changed = dataclasses.replace(base, track=dataclasses.replace(base.track, pad_stiffness_MN_m=777.0))
+    t0 = time.perf_counter()
+    G.growth_model(changed)
+    t1 = time.perf_counter()
+    G.growth_map(changed, "coarse")
+    t2 = time.perf_counter()
+    G.growth_map(changed, "fine")
+    t3 = time.perf_counter()
+    yield "app growth map after a railpad change: new growth model", t1 - t0, "s"
+    yield "app growth map after a railpad change: coarse map shown (30 x 55)", t2 - t0, "s"
+    yield "app growth map after a railpad change: fine map (59 x 109)", t3 - t2, "s"
