@@ -150,6 +150,10 @@ def run(args) -> dict:
         left = len(pending_points(previous, spec))
         print(f"corrcore sweep: resuming {args.out}: {spec.size - left} of {spec.size} points done, {left} to run",
               file=sys.stderr)
+        if left == 0:                           # nothing to compute: no cluster needed
+            out = to_json(previous, spec)
+            out["out"] = os.path.abspath(args.out)
+            return out
     print(f"corrcore sweep: {spec.size} points, {checked['total_steps']:.3g} time steps in all", file=sys.stderr)
     with connect(args.scheduler, args.workers) as client:
         try:
