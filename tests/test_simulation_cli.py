@@ -167,7 +167,7 @@ def test_loss_of_contact_is_reported_and_warned(capsys):
     (["--lead-in", "100"], ["--lead-in = 100", "[0, 40]"]),
 ])
 def test_work_is_bounded_before_anything_is_built(capsys, extra, words):
-    """Hostile sizes (hardening issue, item 1): refused in one line naming the estimate and the limit,
+    """Hostile sizes (docs/limits.md): refused in one line naming the estimate and the limit,
     within a second, before the track or the wheelset is built."""
     import time
     base = ["--speed-kmh", "142", "--wavelength-m", "0.1", "--amplitude-m", "1e-4"]
