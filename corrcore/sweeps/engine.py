@@ -153,7 +153,9 @@ def run_sweep(spec: SweepSpec, out, client, *, progress=None, checkpoint_seconds
     try:
         write(ds, out)                      # the inputs are on disk while the first points run
         last_write = time.perf_counter()
-        for future in as_completed(futures):
+        with client.as_current():           # as_completed works with the current client: this one
+            completed = as_completed(futures)
+        for future in completed:
             i, j, k = futures[future]
             try:
                 figures = future.result()
