@@ -13,7 +13,6 @@ from __future__ import annotations
 import asyncio
 import json
 import logging
-import time
 
 import numpy as np
 import pytest
@@ -33,7 +32,7 @@ def shaft(radius: float, length: float = 0.8) -> bytes:
 
 @pytest.fixture(scope="module")
 def client(paper_model):
-    """The app's Dask client, started before the timed tests (its start takes 2 - 5 s)."""
+    """The app's Dask client, started once for the module (its start takes 2 - 5 s)."""
     from corrcore_app import dask_engine
     return dask_engine.client()
 
@@ -230,25 +229,21 @@ def _wear_tasks(client) -> int:
 
 def test_ending_the_session_ends_its_wear_run_at_once(state, client):
     """What a closed tab does (the websocket's ConnectionLost calls the view's end_session): the wear
-    run ends within a poll, its tasks leave the scheduler, and the state computes nothing more."""
+    run is cancelled, not run to its end (none of its 50 simulations is delivered), its tasks leave
+    the scheduler, and the state computes nothing more. How soon it ends is a figure of
+    benchmarks/bench_app.py."""
     from corrcore_app.explorer import CorrugationExplorer
     view = CorrugationExplorer(state=state, viewer3d=False)
     state.param.update(wavelength_cm=11.0, speed_kmh=142.0, n_simulations=50, wear_factor=1000.0)
-    timing = {}
 
     async def scenario():
         run = asyncio.ensure_future(state.run_wear())
         while not _wear_tasks(client):                    # the wear tasks are up and working
             await asyncio.sleep(0.05)
         await asyncio.sleep(1.0)
-        timing["t0"] = time.perf_counter()
         view.end_session()
-        results = await run
-        timing["dt"] = time.perf_counter() - timing["t0"]
-        return results
+        return await run
     asyncio.run(scenario())
-    print(f"wear run ended {timing['dt']:.2f} s after the session ended")
-    assert timing["dt"] < 2.0, f"the wear run took {timing['dt']:.1f} s to end"
     assert _wear_tasks(client) == 0
     assert "Cancelled after 0 of 50" in state.wear.status and not state.wear.running
     assert asyncio.run(state.run_wear()) == [] and "Cancelled" in state.wear.status   # refused: ended

@@ -1,15 +1,17 @@
 """Hostile inputs: each is refused up front with one line that names the parameter.
 
 One table per class of input, for the command line (``corrcore.cli.main`` in-process: every
-case is refused before any model is built, so none needs a subprocess) and for the Python API.
-Every refusal must also be fast: the limits are checked before the work (docs/limits.md).
+case is refused before any model is built, but a solid whose fault only its modes show, so none
+needs a subprocess) and for the Python API.
+Every refusal comes before the work: the limits are checked first (docs/limits.md), and the
+computations' entry points (:data:`WORK`) are guarded while a case runs, so none may start. How
+long a refusal takes is a figure of benchmarks/bench_app.py, not a test.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import time
 
 import numpy as np
 import pytest
@@ -17,7 +19,47 @@ import pytest
 from corrcore.cli import main
 from corrcore.errors import InputError, check_range, parse_json_text, read_json_file
 
-FAST_S = 3.0   # a refusal takes milliseconds; this only has to exclude doing the work
+WORK = (   # (module, name): where each computation starts, after its inputs are checked
+    ("corrcore.wheelset", "cached_model"),               # the CLI loads or builds a wheelset model
+    ("corrcore.wheelset.mesh", "_subdivide"),            # meshing, once estimate_mesh has passed
+    ("corrcore.wheelset.campbell", "_track_block"),      # eigenvalues per speed
+    ("corrcore.wheelset.receptance", "modal_response"),  # responses per frequency
+    ("corrcore.track", "build_track"),                   # the track's modes
+    ("corrcore.contact._kernels", "fastsim_kernel"),     # FASTSIM
+    ("corrcore.contact._kernels", "contact_step"),       # Hertz + FASTSIM
+    ("corrcore_app.builds", "build_limits"),             # the app sets up a build (process, limits)
+)
+
+
+class WorkStarted(AssertionError):
+    """A computation started for an input that should have been refused first."""
+
+
+REFUSED_BY_THE_MODES = {   # argument: the WORK it may start (a small build whose mode solve refuses it)
+    "{d}/thin.json": ("corrcore.wheelset.cached_model", "corrcore.wheelset.mesh._subdivide"),
+}
+
+
+def guard_work(monkeypatch, allow=()) -> list:
+    """Guard the entry points of WORK but those in ``allow``: returns the list of the guarded names
+    called (each call raises WorkStarted), [] when the input was refused up front."""
+    import importlib
+    started = []
+    for module, name in WORK:
+        if f"{module}.{name}" in allow:
+            continue
+
+        def guard(*args, _where=f"{module}.{name}", **kwargs):
+            started.append(_where)
+            raise WorkStarted(f"{_where} was called")
+        monkeypatch.setattr(importlib.import_module(module), name, guard)
+    return started
+
+
+@pytest.fixture()
+def no_work(monkeypatch):
+    """guard_work with nothing allowed."""
+    return guard_work(monkeypatch)
 
 RECT = {"y_min": -0.5, "y_max": 0.5, "r_min": 0.0, "r_max": 0.05}
 FILES = {
@@ -120,17 +162,16 @@ CLI = [
 
 
 @pytest.mark.parametrize("cls, argv, fragment", CLI, ids=[f"{c[0]}-{'_'.join(c[1])[:60]}" for c in CLI])
-def test_cli_refuses_in_one_line(capsys, files, cls, argv, fragment):
-    t0 = time.perf_counter()
+def test_cli_refuses_in_one_line(capsys, monkeypatch, files, cls, argv, fragment):
+    started = guard_work(monkeypatch, allow=REFUSED_BY_THE_MODES.get(argv[-1], ()))
     code = main(_argv(argv, files))
-    elapsed = time.perf_counter() - t0
     out, err = capsys.readouterr()
+    assert started == [], f"work started before the refusal: {started}"
     assert code == 2 and out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err, err
     assert lines[0].startswith(f"corrcore {argv[0]}: error: ")
     assert fragment in lines[0], lines[0]
-    assert elapsed < FAST_S
 
 
 # -- item 7: errors that are not the user's -------------------------------------------------------
@@ -271,11 +312,10 @@ API = _api_cases()
 
 
 @pytest.mark.parametrize("cls, call, fragment", API, ids=[f"{c[0]}-{c[2][:40]}" for c in API])
-def test_api_refuses_up_front(ring_model, cls, call, fragment):
-    t0 = time.perf_counter()
+def test_api_refuses_up_front(ring_model, no_work, cls, call, fragment):
     with pytest.raises(InputError) as info:
         call(ring_model)
-    assert time.perf_counter() - t0 < FAST_S
+    assert no_work == []
     assert fragment in str(info.value) and "\n" not in str(info.value)
 
 
@@ -321,13 +361,12 @@ def test_app_upload_parser_gives_a_message(upload, fragment):
     assert fragment in str(info.value)
 
 
-def test_app_refuses_a_huge_uploaded_solid_before_building():
+def test_app_refuses_a_huge_uploaded_solid_before_building(no_work):
     from corrcore_app import compute as C
     key = C.geometry_key("uploaded", C.parse_geometry(json.dumps(FILES["big.json"]).encode()))
-    t0 = time.perf_counter()
     with pytest.raises(InputError, match="tensor-grid cells"):
         C.wheelset_model(key)
-    assert time.perf_counter() - t0 < FAST_S
+    assert no_work == []
 
 
 # -- item 3: the 3D server listens on loopback by default -------------------------------------
