@@ -218,7 +218,10 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self._scene_options()
         self._show_scene()
         self.state.show_3d = True
-        return pn.Column(frame, caption, split, controls, sizing_mode="stretch_width")
+        # the frame wider than viser's phone layout (below 576 px its control panel opens as a sheet over
+        # the scene): the scene takes the card's width, the controls and captions sit beside it
+        frame.min_width = 620
+        return pn.Row(frame, pn.Column(caption, split, controls, width=380), sizing_mode="stretch_width")
 
     # -- growth map -----------------------------------------------------------------------------------
     def growth_panel(self):

@@ -24,7 +24,7 @@ def _colors(directions):
 class CampbellPlot:
     """Campbell diagram: branches (one multi_line), speed line, excitation line, crossings."""
 
-    def __init__(self, height: int = 520):
+    def __init__(self, height: int = 440):
         self.lines = ColumnDataSource(dict(xs=[], ys=[], label=[], direction=[], harmonic=[], f0_hz=[],
                                            color=[]), name="campbell_lines")
         self.excitation = ColumnDataSource(dict(x=[], y=[]), name="campbell_excitation")
@@ -89,7 +89,7 @@ def label_offsets(speeds, frequencies, near_kmh: float = 25.0, near_hz: float = 
 class ReceptancePlot:
     """|Hzz| and |Hxz| (log) at the current speed, the zero-speed curves, the excitation frequency."""
 
-    def __init__(self, height: int = 360):
+    def __init__(self, height: int = 440):
         self.now = ColumnDataSource(dict(f=[], zz=[], xz=[]), name="receptance_now")
         self.rest = ColumnDataSource(dict(f=[], zz=[], xz=[]), name="receptance_rest")
         fig = figure(height=height, sizing_mode="stretch_width", tools=TOOLS, y_axis_type="log",
