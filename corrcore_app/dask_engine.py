@@ -132,6 +132,8 @@ def cancel(futures, c=None) -> None:
     except Exception:               # the client is closing: nothing runs any more
         busy = []
     c.cancel(futures)
+    for future in futures:      # also through the batched stream that carried the submit: a cancel sent
+        future.release()        # by RPC can reach the scheduler before a just-made submission
     if busy:
         threading.Thread(target=_restart, args=(c, busy), name="corrcore-dask-restart", daemon=True).start()
 

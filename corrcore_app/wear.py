@@ -1,9 +1,10 @@
 """The wear panel's computation: the coupled simulation of :mod:`corrcore.simulation`, as Dask tasks.
 
 The simulation's numba kernels hold the GIL for a whole passage (seconds), so they run on the app's
-Dask workers (:mod:`corrcore_app.dask_engine`), never in the Panel server. A run is three tasks,
-submitted together (they are independent; with two workers the evolution starts while the first
-passage runs) and read back in this order, as small plot-ready pieces:
+Dask workers (:mod:`corrcore_app.dask_engine`), never in the Panel server. A run is three tasks, one
+after the other (a session's run holds one worker, so on a 2-core machine the server keeps a core
+while it runs; measured: with the three side by side a slider's receptance timed out in the browser
+test), as small plot-ready pieces:
 
     ("forces", data)    contact forces of wheel 0 over two sleeper bays, the chosen wheelset model
     ("rigid", data)     the same with the rigid wheelset (skipped when the model is rigid)
@@ -173,20 +174,22 @@ def wear_steps(inputs: WearInputs, cancelled=lambda: False):
     run = uuid.uuid4().hex
     queue = Queue(f"corrcore-wear-{run}", client=c)
     first = c.submit(first_passage, inputs, pure=False, key=f"wear-first-passage-{run}")
-    rigid = (None if inputs.model == "rigid" else
-             c.submit(rigid_passage, inputs, pure=False, key=f"wear-rigid-passage-{run}"))
-    evolving = c.submit(evolution, inputs, queue.name, pure=False, key=f"wear-evolution-{run}")
+    rigid = evolving = None
     try:
         pieces = E.result(first, cancelled)
         if pieces is None:
             return
         yield pieces[0]
-        if rigid is not None:
+        if inputs.model != "rigid" and not cancelled():
+            rigid = c.submit(rigid_passage, inputs, pure=False, key=f"wear-rigid-passage-{run}")
             piece = E.result(rigid, cancelled)
             if piece is None:
                 return
             yield piece
         yield pieces[1]
+        if cancelled():
+            return
+        evolving = c.submit(evolution, inputs, queue.name, pure=False, key=f"wear-evolution-{run}")
         for _ in range(inputs.simulations):
             piece = _next_profile(queue, evolving, cancelled)
             if piece is None:

@@ -112,25 +112,32 @@ def _busy_workers(client) -> int:
 
 
 def test_a_cancelled_wear_run_frees_its_workers(client):
-    run = WearRun(Engine(), RunCache())
+    run, second = WearRun(Engine(), RunCache()), WearRun(Engine(), RunCache())
     inputs = wear_inputs(simulations=200, damping_ratio=0.001)
+    inputs2 = dataclasses.replace(inputs, speed_m_s=140 / 3.6)     # a second run: one worker each
     timing = {}
 
     async def scenario():
         task = asyncio.ensure_future(run.run(inputs))
+        other = asyncio.ensure_future(second.run(inputs2))
         await _until(lambda: _busy_workers(client) == 2, 60, "both workers to run the wear tasks")
         await asyncio.sleep(1.0)
         t0 = time.perf_counter()
         run.cancel()
+        second.cancel()
         await task
+        await other
         timing["cancel"] = time.perf_counter() - t0
-        assert not any(client.processing().values()) and scheduler_keys(client, "wear-") == []
+        await _until(lambda: not any(client.processing().values()) and scheduler_keys(client, "wear-") == [],
+                     2.0, "the scheduler to drop the cancelled tasks")
+        timing["dropped"] = time.perf_counter() - t0
         probes = [client.submit(lambda: (time.sleep(1.0), os.getpid())[1], pure=False) for _ in range(2)]
         pids = client.gather(probes)
         timing["free"] = time.perf_counter() - t0
         return pids
     pids = asyncio.run(scenario())
-    print(f"cancel: the run ended {timing['cancel']:.2f} s after Cancel; two probe tasks done side by side "
+    print(f"cancel: the run ended {timing['cancel']:.2f} s after Cancel, its tasks left the scheduler after "
+          f"{timing['dropped']:.2f} s; two probe tasks done side by side "
           f"{timing['free']:.1f} s after it")
     assert "Cancelled after 0 of 200" in run.status and not run.running
     assert timing["cancel"] < 1.0
@@ -146,8 +153,9 @@ def test_closing_the_run_cancels_its_futures(client):
         await _until(lambda: _busy_workers(client) > 0, 60, "a wear task to run")
         run.close()
         await asyncio.wait_for(task, 2.0)
+        await _until(lambda: scheduler_keys(client, "wear-") == [], 2.0, "the scheduler to drop the run's tasks")
     asyncio.run(scenario())
-    assert scheduler_keys(client, "wear-") == [] and "Cancelled" in run.status
+    assert "Cancelled" in run.status
     assert asyncio.run(run.run(wear_inputs())) == [] and "Cancelled" in run.status     # refused: closed
 
 
