@@ -51,3 +51,18 @@ def parse_range(text: str, name: str, *, low: float | None = None, high: float |
                          f"{' ' + unit if unit else ''} is outside the valid range "
                          f"{_bound_text(low, high, low_open, unit)}")
     return np.linspace(a, b, n)
+
+
+def check_out_path(path, example: str = "run.npz") -> None:
+    """InputError unless ``path`` (an --out argument; None: nothing to check) can be written as a file:
+    not a directory, its folder exists and is writable."""
+    import os
+    if path is None:
+        return
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise InputError(f"--out = {path!r} is a directory: give a file name (e.g. {example})")
+    if not os.path.isdir(folder):
+        raise InputError(f"--out = {path!r}: the folder {folder!r} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"--out = {path!r}: the folder {folder!r} is not writable")

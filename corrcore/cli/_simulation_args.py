@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from corrcore.cli._common import check_out_path
 from corrcore.errors import InputError, check_range
 from corrcore.units import KMH
 from corrcore.wheelset.model import MODEL_KINDS
@@ -33,20 +34,6 @@ def add_case_arguments(p) -> None:
     p.add_argument("--geometry", metavar="FILE", help="wheelset geometry JSON file (default: the paper wheelset)")
     p.add_argument("--out", metavar="FILE.npz", help="also save the full result as .npz")
     p.add_argument("--json", action="store_true", help="print JSON (arrays in SI)")
-
-
-def check_out_path(path) -> None:
-    """InputError unless ``path`` can be written as a file: not a directory, its folder exists."""
-    if path is None:
-        return
-    import os
-    folder = os.path.dirname(os.path.abspath(path))
-    if os.path.isdir(path):
-        raise InputError(f"--out = {path!r} is a directory: give a file name (e.g. run.npz)")
-    if not os.path.isdir(folder):
-        raise InputError(f"--out = {path!r}: the folder {folder!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise InputError(f"--out = {path!r}: the folder {folder!r} is not writable")
 
 
 def case_from_args(args):

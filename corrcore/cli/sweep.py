@@ -23,7 +23,7 @@ import sys
 
 import numpy as np
 
-from corrcore.cli._common import parse_range
+from corrcore.cli._common import check_out_path, parse_range
 from corrcore.errors import InputError, check_range
 from corrcore.units import KMH
 
@@ -89,16 +89,6 @@ def parse_param(items) -> tuple:
     return name, tuple(values)
 
 
-def check_out(path: str) -> None:
-    folder = os.path.dirname(os.path.abspath(path))
-    if os.path.isdir(path):
-        raise InputError(f"--out = {path!r} is a directory: give a file name (e.g. map.nc)")
-    if not os.path.isdir(folder):
-        raise InputError(f"--out = {path!r}: the folder {folder!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise InputError(f"--out = {path!r}: the folder {folder!r} is not writable")
-
-
 def spec_from_args(args):
     """The checked SweepSpec of the arguments (InputError on bad input); nothing is built."""
     from corrcore.cli._wheelset_args import max_speed_kmh
@@ -110,7 +100,7 @@ def spec_from_args(args):
     from corrcore.wheelset.model import MODEL_KINDS
     from corrcore.wheelset.presets import preset_geometry
 
-    check_out(args.out)
+    check_out_path(args.out, example="map.nc")
     if args.model not in MODEL_KINDS:
         raise InputError(f"--model = {args.model!r} is not a wheelset model: use one of {', '.join(MODEL_KINDS)}")
     geometry = load_geometry(args.geometry) if args.geometry else None
