@@ -195,8 +195,10 @@ class WheelsetScene:
         for mesh, cloud, label in self._handles:
             mesh.remove(), cloud.remove(), label.remove()
         self._handles = []
-        gap = 2 * self._r_outer + 0.3
+        length = float(np.ptp(self._base[:, 1])) if len(self._base) else 2 * self._r_outer
+        gap = max(2.6 * self._r_outer + 0.2, 0.6 * length)    # the copies and their labels apart, any size
         offsets = [0.0] if n == 1 else [(-0.5 + i / (n - 1)) * gap * (n - 1) for i in range(n)]
+        self._frame_camera(offsets)
         for i, dx in enumerate(offsets):
             mesh = scene.add_mesh_simple(f"/wheelset/{i}/surface", self._base.astype(np.float32), self._faces,
                                          color=(185, 190, 198), side="double", position=(dx, 0.0, 0.0),
@@ -210,6 +212,19 @@ class WheelsetScene:
         if self._marker is None:
             self._marker = scene.add_icosphere("/spin_marker", radius=0.035, color=(255, 127, 14))
         self._marker_offsets = offsets
+
+    def _frame_camera(self, offsets) -> None:
+        """Point the camera (of the clients there and of those to come) at the copies, from a distance that
+        fits the solid: a slender shaft is as visible as the paper wheelset."""
+        width = (offsets[-1] - offsets[0]) + 2 * self._r_outer
+        length = float(np.ptp(self._base[:, 1])) if len(self._base) else 2 * self._r_outer
+        d = 1.25 * max(width, length, 2 * self._r_outer) + 0.3
+        position, look_at = (0.45 * d, -0.9 * d, 0.35 * d), (0.0, 0.0, 0.0)   # oblique: faces and lengths
+        self.server.initial_camera.position = position
+        self.server.initial_camera.look_at = look_at
+        for client in self.server.get_clients().values():
+            client.camera.position = position
+            client.camera.look_at = look_at
 
     # -- animation ---------------------------------------------------------------------------
     def _loop(self) -> None:
