@@ -228,8 +228,10 @@ class CorrugationExplorer(pn.viewable.Viewer):
         """The growth-rate map (corrcore_app.growth_view), computed by the state from now on."""
         from corrcore_app.growth_view import GrowthMapView
         self.growth_view = GrowthMapView(self.state, schedule=self._next_tick if self._doc is not None else None)
+        from corrcore_app.sweep_view import sweep_panel
         self.state.show_growth = True
-        return self.growth_view.panel()
+        sweep = sweep_panel(self.state.sweep, self.state.growth, start=self.state.run_sweep)
+        return pn.Column(self.growth_view.panel(), pn.layout.Divider(), sweep, sizing_mode="stretch_width")
 
     # -- page -----------------------------------------------------------------------------------------
     def _alert(self):

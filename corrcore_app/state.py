@@ -13,9 +13,8 @@ Errors: an input the solver rejects (:class:`corrcore.errors.InputError`, the us
 "Internal error: ... (logged)". The last good results stay, and after a failed wheelset the wheelset
 inputs return to what the results show. A later request that succeeds clears the error.
 
-Runs: :attr:`~ExplorerState.study` (:class:`corrcore_app.runs.TrackStudy`) and
-:attr:`~ExplorerState.wear` (:class:`corrcore_app.runs.WearRun`), started by :meth:`run_study` and
-:meth:`run_wear` from the current inputs.
+Runs (study, wear, sweep: :mod:`corrcore_app.runs`, :mod:`corrcore_app.sweep_run`, on the app's Dask client)
+start from the current inputs; the growth map (:attr:`~ExplorerState.growth`) follows them.
 """
 
 from __future__ import annotations
@@ -32,12 +31,12 @@ from corrcore_app.engine import Engine
 from corrcore_app.inputs import STUDY_FACTORS, TRACK_INPUTS, ExplorerInputs
 from corrcore_app.runner import RunCache
 from corrcore_app.runs import TrackStudy, WearRun
+from corrcore_app.sweep_run import SweepRun
 from corrcore_app.viewer3d import SceneMesh, SceneSpec, scene_model
 
 log = logging.getLogger(__name__)
 
-# finished runs, shared by every session of the process (keys hold every parameter of a run);
-# a track study is about 7 x 10 kB, a 100-simulation wear run about 10 MB
+# finished runs, shared by the sessions (keys: every parameter; a study ~70 kB, a 100-simulation wear run ~10 MB)
 SHARED_STUDIES = RunCache(max_entries=32, max_bytes=32 * 2**20)
 SHARED_WEAR = RunCache(max_entries=16, max_bytes=256 * 2**20)
 
@@ -45,8 +44,6 @@ COMPUTING = {"wheelset": "wheelset model and Campbell diagram", "receptance": "w
              "track": "track receptance", "scene": "3D scene", "growth": "growth-rate map",
              "growth_fine": "growth-rate map (fine grid)", "growth_point": "growth at the operating point"}
 """What each kind of background computation computes, in the user's words."""
-
-
 LANES = {"wheelset": "wheelset", "track": "track", "growth": "growth", "growth_fine": "growth",
          "growth_point": "growth"}
 """Lanes of a ThreadEngine (corrcore_app.engine): the wheelset (seconds to minutes when a model is built),
@@ -100,6 +97,7 @@ class ExplorerState(ExplorerInputs):
     busy = param.Boolean(False, doc="a background computation is under way")
     study = param.ClassSelector(class_=TrackStudy, constant=True, precedence=-1, doc="the track what-if study")
     wear = param.ClassSelector(class_=WearRun, constant=True, precedence=-1, doc="the wear simulation")
+    sweep = param.ClassSelector(class_=SweepRun, constant=True, precedence=-1, doc="the time-domain growth map")
 
     def __init__(self, engine: Engine | None = None, study_cache: RunCache | None = None,
                  wear_cache: RunCache | None = None, **params):
@@ -114,6 +112,7 @@ class ExplorerState(ExplorerInputs):
                                     report=self.report)
             self.wear = WearRun(self.engine, SHARED_WEAR if wear_cache is None else wear_cache, report=self.report)
             self.growth = G.GrowthMap(self._submit, self._cancel)
+            self.sweep = SweepRun(self.engine, report=self.report)
 
     def initialise(self) -> ExplorerState:
         """Start: compute every result once (in the background with a thread engine); idempotent."""
@@ -127,20 +126,18 @@ class ExplorerState(ExplorerInputs):
         """End the runs and every later computation (the session has ended)."""
         self.study.close()
         self.wear.close()
+        self.sweep.close()
         self.engine.close()
 
     # -- errors and background work -------------------------------------------------------------
     def report(self, exc: BaseException) -> None:
         """Show an error: an InputError's message is the user's; anything else is a bug, logged with its
-        traceback (and the child process's) and shown as an internal error."""
+        traceback and shown as an internal error."""
         if isinstance(exc, InputError):
             msg = str(exc)
         else:
-            child = getattr(exc, "child_traceback", "")
-            log.error("internal error in the Corrugation Explorer%s",
-                      f"; in the child process:\n{child}" if child else "", exc_info=exc)
-            what = str(exc) if hasattr(exc, "child_traceback") else f"{type(exc).__name__}: {exc}"
-            msg = f"Internal error: {what} (logged); the last good result is kept."
+            log.error("internal error in the Corrugation Explorer", exc_info=exc)
+            msg = f"Internal error: {type(exc).__name__}: {exc} (logged); the last good result is kept."
         self._errors += 1
         if self.error == msg:
             self.param.trigger("error")           # the same message again: show it again
@@ -445,3 +442,8 @@ class ExplorerState(ExplorerInputs):
             self.engine.deliver(lambda exc=exc: self.report(exc))
             return []
         return await self.wear.run(inputs, self.paper_case())
+
+    async def run_sweep(self, *events):
+        """The time-domain growth map around the operating point (corrcore_app.sweep_run.sweep_spec)."""
+        inputs = self._growth_inputs()
+        return None if inputs is None else await self.sweep.run(inputs, self.speed_kmh, self.wavelength_cm)
