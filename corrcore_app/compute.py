@@ -75,8 +75,8 @@ def parse_geometry(text: str | bytes | None) -> dict:
 
 
 def wheelset_model(key: str):
-    """The rotating model of a geometry key: in memory, else from the model cache, else built in a
-    child process with memory and time limits (:mod:`corrcore_app.builds`; seconds when new).
+    """The rotating model of a geometry key: in memory, else from the model cache, else built as a
+    task on the app's Dask client with memory and time limits (:mod:`corrcore_app.builds`; seconds when new).
 
     InputError for the user's geometry and the app's limits; anything else is a bug and propagates."""
     return _model_from_key(key)

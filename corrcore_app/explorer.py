@@ -11,8 +11,8 @@ Where things run in a served session: the state's computations run in a per-sess
 session's next tick, under the document lock, where the bindings here update the figures. The first
 render is light: the page is sent at once with its plots empty and "Computing ..." in the status line,
 while the state computes in the background; results that are ready before the page has loaded in the
-browser wait for it (``pn.state.onload``) and then fill the plots. Wheelset builds and wear runs
-are child processes (:mod:`corrcore_app.builds`, :mod:`corrcore_app.wear`). Without a server
+browser wait for it (``pn.state.onload``) and then fill the plots. Wheelset builds, wear runs,
+track studies and sweeps are tasks on the app's Dask client (:mod:`corrcore_app.dask_engine`). Without a server
 (notebooks, tests) the state computes at once.
 """
 

@@ -71,7 +71,7 @@ def runs_panel(state, study_plot, wear_plots, buttons):
                               sizing_mode="stretch_width")
     wear = pn.Column(
         pn.pane.Markdown("**Wear accumulation** (coupled wheelset-track simulation, FASTSIM, Archard; runs in a "
-                         "separate process): contact forces over two sleeper bays, wear depth after one passage, "
+                         "Dask worker): contact forces over two sleeper bays, wear depth after one passage, "
                          "railhead profile as the passages accumulate."),
         pn.Row(run, cancel), progress, status, growth,
         _hint("No wear run yet: *Run wear simulation* computes the contact forces (chosen model and rigid "
