@@ -1,10 +1,19 @@
-"""App figures: start to first render, slider-to-redraw latency in the browser, Viser frame rate.
+"""App figures: how fast refusals and stops are, start to first render, slider-to-redraw latency in
+the browser, a closed tab's wear run, Viser frame rate.
 
-Needs Chromium (/usr/bin/chromium) and Playwright; starts ``panel serve app`` on free ports and
-stops it. Latency = from setting the speed slider's value in the page to the animation frame after
-the new data arrived (measured with performance.now() in the page), median of several moves, with
-the 3D animation playing (the usual state) and paused. The frame rate is the number of vertex
-updates per second the animation thread sustains with one browser client connected.
+Refusals and stops (no browser; the tests check that they happen, these figures how soon): the
+slowest refusal of the hostile-input tables of tests/test_hostile_inputs.py (command line and API),
+an upload over the element limit, a build stopped at a 1 s time limit, a wear run after its session
+ended (ExplorerState in this process, as tests/test_app_safety.py).
+
+The browser figures need Chromium (/usr/bin/chromium) and Playwright; they start ``panel serve app``
+on free ports and stop it. Latency = from setting the speed slider's value in the page to the
+animation frame after the new data arrived (measured with performance.now() in the page), median of
+several moves, with the 3D animation playing (the usual state) and paused. Tab closed: from closing
+the page's browser context to its wear tasks leaving the app's Dask scheduler (as
+tests/test_app_sessions_browser.py). The
+frame rate is the number of vertex updates per second the animation thread sustains with one
+browser client connected.
 """
 
 from __future__ import annotations
@@ -19,7 +28,15 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))             # corrcore_app from this checkout
 
-from _app_server import JS_SET_AND_TIME, AppServer, browser_missing_reason, launch_browser  # noqa: E402
+from _app_server import (  # noqa: E402
+    JS_SET_AND_TIME,
+    AppServer,
+    app_page,
+    browser_missing_reason,
+    launch_browser,
+    served_in_process,
+    wear_tasks,
+)
 
 READY = ("() => window.Bokeh && Bokeh.documents.length > 0 && Bokeh.documents[0].get_model_by_name('receptance_now')"
          " && Bokeh.documents[0].get_model_by_name('receptance_now').data.f.length > 0")
@@ -44,7 +61,113 @@ def _set_playing(page, playing: bool):
                   " m.active = p ? [0] : []; else m.active = p; } }", playing)
 
 
+def _hostile_refusals():
+    """(slowest command-line refusal, slowest API refusal) of the tables of tests/test_hostile_inputs.py, s."""
+    import contextlib
+    import io
+    import json
+    import tempfile
+
+    import test_hostile_inputs as H
+
+    from corrcore.cli import main
+    from corrcore.wheelset import build_model
+    from corrcore.wheelset.presets import ring
+    with tempfile.TemporaryDirectory() as tmp:
+        d = pathlib.Path(tmp)
+        for name, data in H.FILES.items():
+            (d / name).write_text(json.dumps(data))
+        for name, data in H.RAW.items():
+            (d / name).write_bytes(data)
+        os.mkfifo(d / "fifo")
+        (d / "adir").mkdir()
+        cli = []
+        for _, argv, _ in H.CLI:
+            t0 = time.perf_counter()
+            with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
+                main(H._argv(argv, d))
+            cli.append(time.perf_counter() - t0)
+    model = build_model(ring(), 0.025, 3000.0, n_max=2)
+    api = []
+    for _, call, _ in H.API:
+        t0 = time.perf_counter()
+        with contextlib.suppress(Exception):
+            call(model)
+        api.append(time.perf_counter() - t0)
+    return max(cli), max(api)
+
+
+def _app_stops():
+    """(upload over the element limit refused, build stopped at a 1 s limit, wear run ended after its
+    session ended), s: the cases of tests/test_app_safety.py, timed."""
+    import asyncio
+    import json
+
+    from corrcore_app.explorer import CorrugationExplorer
+    from corrcore_app.state import ExplorerState
+    steel = {"youngs_modulus": 2.1e11, "poisson_ratio": 0.3, "density": 7850}
+    state = ExplorerState().initialise()
+    t0 = time.perf_counter()
+    state.upload(json.dumps({"material": steel, "rectangles": [
+        {"y_min": -100, "y_max": 100, "r_min": 0, "r_max": 100}]}).encode())
+    refused = time.perf_counter() - t0
+    os.environ["CORRCORE_APP_BUILD_SECONDS"] = "1"
+    try:
+        t0 = time.perf_counter()                           # about 1000 elements: 10 s to build
+        state.upload(json.dumps({"material": steel, "rectangles": [
+            {"y_min": -0.425, "y_max": 0.425, "r_min": 0.0, "r_max": 0.5}]}).encode())
+        stopped = time.perf_counter() - t0
+    finally:
+        del os.environ["CORRCORE_APP_BUILD_SECONDS"]
+    view = CorrugationExplorer(state=state, viewer3d=False)
+    state.param.update(wavelength_cm=11.0, speed_kmh=142.0, n_simulations=50, wear_factor=1000.0)
+
+    async def scenario():
+        run = asyncio.ensure_future(state.run_wear())
+        while not wear_tasks():
+            await asyncio.sleep(0.05)
+        await asyncio.sleep(1.0)
+        t0 = time.perf_counter()
+        view.end_session()
+        await run
+        return time.perf_counter() - t0
+    ended = asyncio.run(scenario())
+    return refused, stopped, ended
+
+
+
+def _tab_closed(timeout: float = 60.0) -> float:
+    """Seconds from closing a tab with a wear run going to its wear tasks leaving the scheduler (the
+    app served in this process, as tests/test_app_sessions_browser.py)."""
+    from playwright.sync_api import sync_playwright
+    with served_in_process(app_page()) as url, sync_playwright() as pw:
+        browser = launch_browser(pw)
+        context = browser.new_context(viewport={"width": 1500, "height": 1400})
+        tab = context.new_page()
+        tab.goto(url, timeout=120000)
+        tab.wait_for_function(READY, timeout=120000)
+        tab.locator(".corrcore-wear-run button").click()
+        deadline = time.perf_counter() + timeout
+        while not wear_tasks() and time.perf_counter() < deadline:
+            time.sleep(0.05)
+        time.sleep(1.0)
+        t0 = time.perf_counter()
+        context.close()
+        while wear_tasks() and time.perf_counter() - t0 < timeout:
+            time.sleep(0.02)
+        ended = time.perf_counter() - t0
+        browser.close()
+    return ended
+
+
 def run():
+    cli, api = _hostile_refusals()
+    yield "hostile inputs: slowest command-line refusal", cli * 1e3, "ms"
+    yield "hostile inputs: slowest Python API refusal", api * 1e3, "ms"
+    refused, stopped, ended = _app_stops()
+    yield "app: upload over the element limit, refused after", refused * 1e3, "ms"
+    yield "app: build over a 1 s time limit, stopped after", stopped, "s"
+    yield "app: wear run ended after its session ended", ended, "s"
     reason = browser_missing_reason()
     if reason:
         raise RuntimeError(reason)
@@ -74,6 +197,7 @@ def run():
             browser.close()
     finally:
         server.stop()
+    yield "app: tab closed to its wear tasks gone from the scheduler", _tab_closed(), "s"
     yield "viser: frames per second sustained, one client, pair of waves", _viser_fps(), "frames/s"
 
 

@@ -126,11 +126,52 @@ def browser_missing_reason() -> str | None:
     return None
 
 
+def require_browser() -> None:
+    """In a browser test's fixture: skip when the browser tests cannot run here, or fail with
+    CORRCORE_REQUIRE_BROWSER=1 (set by .ci/run); make the screenshots' folder."""
+    import pytest
+    reason = browser_missing_reason()
+    if reason:
+        if os.environ.get("CORRCORE_REQUIRE_BROWSER") == "1":
+            pytest.fail(f"browser tests required (CORRCORE_REQUIRE_BROWSER=1) but {reason}")
+        pytest.skip(reason)
+    ARTIFACTS.mkdir(exist_ok=True)
+
+
 def launch_browser(playwright):
     return playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
 
 
+def app_page(**options):
+    """The function that builds one session's page, ``create_app(**options).page()`` with Panel's
+    notifications, for :func:`served_in_process`. The app is imported here, at once: a test that
+    then patches one of its functions patches what the sessions call, not what they import."""
+    import panel as pn
+
+    from corrcore_app import create_app
+
+    def page():
+        pn.extension(notifications=True)
+        return create_app(**options).page()
+    return page
+
+
+def wear_tasks() -> list:
+    """The wear tasks (keys ``wear-*``, corrcore_app.wear) that the app's Dask scheduler holds: the
+    app served in this process (:func:`served_in_process`) or the state driven in it."""
+    from corrcore_app import dask_engine
+    return [k for keys in dask_engine.client().processing().values() for k in keys if "wear-" in str(k)]
+
+
+def set_widget(page, title, value) -> None:
+    """Set the value of the page's widget titled ``title`` (and value_throttled, as a drag's end)."""
+    page.evaluate(JS_SET, [title, value])
+
+
 # JavaScript helpers evaluated in the page (Bokeh's document model)
+JS_SET = """([title, value]) => { const m = [...Bokeh.documents[0].all_models].find(m => m.title === title);
+                                 m.value = value; if ('value_throttled' in m) m.value_throttled = value; }"""
+
 JS_MODEL = """(title) => [...Bokeh.documents[0].all_models].find(m => m.title === title) !== undefined"""
 
 JS_SET_AND_TIME = """async ([title, value]) => {

@@ -8,12 +8,11 @@ Without Chromium or Playwright these tests skip, except with CORRCORE_REQUIRE_BR
 from __future__ import annotations
 
 import json
-import os
 import re
 import time
 
 import pytest
-from _app_server import ARTIFACTS, JS_SET_AND_TIME, AppServer, browser_missing_reason, launch_browser, viser_port_of
+from _app_server import ARTIFACTS, JS_SET_AND_TIME, AppServer, launch_browser, require_browser, viser_port_of
 
 pytestmark = pytest.mark.browser
 
@@ -22,13 +21,8 @@ LOCAL = ("http://127.0.0.1", "http://localhost", "ws://", "data:", "blob:", "abo
 
 @pytest.fixture(scope="module")
 def browser_page():
-    reason = browser_missing_reason()
-    if reason:
-        if os.environ.get("CORRCORE_REQUIRE_BROWSER") == "1":
-            pytest.fail(f"browser tests required (CORRCORE_REQUIRE_BROWSER=1) but {reason}")
-        pytest.skip(reason)
+    require_browser()
     from playwright.sync_api import sync_playwright
-    ARTIFACTS.mkdir(exist_ok=True)
     server = AppServer()
     try:
         with sync_playwright() as pw:

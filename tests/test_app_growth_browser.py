@@ -7,33 +7,25 @@ it. Times are printed (benchmarks/bench_app.py measures them), not asserted.
 
 from __future__ import annotations
 
-import os
 import re
 import time
 
 import pytest
-from _app_server import ARTIFACTS, AppServer, browser_missing_reason, launch_browser
+from _app_server import ARTIFACTS, AppServer, launch_browser, require_browser, set_widget
 
 pytestmark = pytest.mark.browser
 
 JS_MAP = """() => [...Bokeh.documents[0].all_models].find(m => m.data !== undefined && m.data.phase_deg !== undefined
                                                          && m.data.image !== undefined)"""
 JS_SLIDER = """(title) => [...Bokeh.documents[0].all_models].find(m => m.title === title).value"""
-JS_SET = """([title, value]) => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === title);
-                                 s.value = value; s.value_throttled = value; }"""
 JS_MAP_VERSION = f"""() => {{ const m = ({JS_MAP})(); if (!m) return null;
                              const g = m.data.image[0]; return Array.from(g.slice(0, 400)).join(','); }}"""
 
 
 @pytest.fixture(scope="module")
 def page():
-    reason = browser_missing_reason()
-    if reason:
-        if os.environ.get("CORRCORE_REQUIRE_BROWSER") == "1":
-            pytest.fail(f"browser tests required (CORRCORE_REQUIRE_BROWSER=1) but {reason}")
-        pytest.skip(reason)
+    require_browser()
     from playwright.sync_api import sync_playwright
-    ARTIFACTS.mkdir(exist_ok=True)
     server = AppServer()
     try:
         with sync_playwright() as pw:
@@ -81,7 +73,7 @@ def test_the_map_follows_the_railpad_stiffness(page):
     page, errors, server = page
     version = page.evaluate(JS_MAP_VERSION)
     t0 = time.perf_counter()
-    page.evaluate(JS_SET, ["Railpad stiffness (MN/m)", 1000])
+    set_widget(page, "Railpad stiffness (MN/m)", 1000)
     page.wait_for_function(f"() => ({JS_MAP_VERSION})() !== {version!r}", timeout=60000)
     print(f"railpad stiffness to a redrawn growth map: {time.perf_counter() - t0:.2f} s")
     page.screenshot(path=str(ARTIFACTS / "app-growth-map-pad-1000.png"))

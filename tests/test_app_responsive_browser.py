@@ -11,13 +11,12 @@ Timings are printed for the record.
 
 from __future__ import annotations
 
-import os
 import re
 import threading
 import time
 
 import pytest
-from _app_server import ARTIFACTS, browser_missing_reason, launch_browser, served_in_process
+from _app_server import ARTIFACTS, app_page, launch_browser, require_browser, served_in_process, set_widget
 
 from corrcore_app import compute as C
 
@@ -49,29 +48,13 @@ class Gate:
         return self.function(*args, **kwargs)
 
 
-def _set(page, title, value):
-    page.evaluate("""([title, value]) => { const m = [...Bokeh.documents[0].all_models].find(m => m.title === title);
-                     m.value = value; if ('value_throttled' in m) m.value_throttled = value; }""", [title, value])
-
-
 @pytest.fixture()
 def browser_and_gates(paper_model, monkeypatch):
-    reason = browser_missing_reason()
-    if reason:
-        if os.environ.get("CORRCORE_REQUIRE_BROWSER") == "1":
-            pytest.fail(f"browser tests required (CORRCORE_REQUIRE_BROWSER=1) but {reason}")
-        pytest.skip(reason)
-    import panel as pn
+    require_browser()
     from playwright.sync_api import sync_playwright
-
-    from corrcore_app import create_app
-    ARTIFACTS.mkdir(exist_ok=True)
+    page = app_page(viewer3d=False)
     campbell = Gate(C.campbell_diagram)
     monkeypatch.setattr(C, "campbell_diagram", campbell)
-
-    def page():
-        pn.extension(notifications=True)
-        return create_app(viewer3d=False).page()
     with served_in_process(page) as url, sync_playwright() as pw:
         browser = launch_browser(pw)
         try:
@@ -101,7 +84,7 @@ def test_a_second_session_is_served_while_the_first_computes(browser_and_gates):
     # while A's computation is held, B is served and painted, and a slider round trip is answered
     b, paint_b = _open(browser, url)
     t0 = time.perf_counter()
-    _set(b, "Roughness wavelength (cm)", 15.6)
+    set_widget(b, "Roughness wavelength (cm)", 15.6)
     b.wait_for_function(f"() => Math.abs(({EXCITATION_END})() - 300 / 3.6 / 0.156) < 1e-6", timeout=60000)
     round_trip = time.perf_counter() - t0
     assert not campbell.release.is_set() and a.evaluate(N_BRANCHES) == 0 and b.evaluate(N_BRANCHES) == 0
@@ -127,7 +110,7 @@ def test_a_slider_only_schedules_its_computation(browser_and_gates):
     receptance = Gate(C.wheel_receptance)
     monkeypatch.setattr(C, "wheel_receptance", receptance)
     before = a.evaluate(RECEPTANCE_XZ0)
-    _set(a, "Speed V (km/h)", 187)
+    set_widget(a, "Speed V (km/h)", 187)
     a.wait_for_function(f"() => ({SPAN})() === 187", timeout=60000)
     assert receptance.entered.wait(60) and not receptance.release.is_set()
     assert a.evaluate(RECEPTANCE_XZ0) == before
