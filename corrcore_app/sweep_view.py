@@ -13,7 +13,6 @@ from __future__ import annotations
 import holoviews as hv
 import numpy as np
 import panel as pn
-from holoviews import streams
 
 from corrcore_app import growth as G
 
@@ -23,6 +22,7 @@ SPEED = hv.Dimension("speed_kmh", label="Speed V", unit="km/h")
 WAVELENGTH = hv.Dimension("wavelength_cm", label="Roughness wavelength", unit="cm")
 GROWTH = hv.Dimension("growth", label="Growth", unit=G.GROWTH_UNIT)
 HEIGHT = 340
+WIDTH = 330
 
 
 def colour_limit(growth_result) -> float:
@@ -66,16 +66,19 @@ def sweep_panel(sweep_run, growth_map, start=None):
     """The sweep card's content for ``sweep_run`` (a SweepRun) and ``growth_map`` (a GrowthMap):
     Run / Cancel (``start``: what the Run button calls, e.g. the state's run_sweep; without it no
     buttons), progress, status and the three plots (module docstring)."""
-    both = [streams.Params(sweep_run, ["result"], rename={"result": "ds"}),
-            streams.Params(growth_map, ["result"], rename={"result": "growth_result"})]
-    linear = hv.DynamicMap(lambda ds, growth_result: _linear(growth_result, ds), streams=both)
-    time_map = hv.DynamicMap(lambda ds, growth_result: _points(ds, growth_result, "time_growth",
-                                                               "Time simulation"), streams=both)
-    difference = hv.DynamicMap(lambda ds, growth_result: _points(ds, growth_result, "difference",
-                                                                 "Time - linear"), streams=both)
-    plots = (linear + time_map + difference).opts(hv.opts.Layout(shared_axes=True),
-                                                  hv.opts.Image(responsive=True, height=HEIGHT),
-                                                  hv.opts.Points(responsive=True, height=HEIGHT))
+    def plots(ds, growth_result):
+        # built when there is a sweep to show (a layout of live maps in the page before then kept the
+        # page from reporting itself loaded, so nothing else reached it)
+        if ds is None:
+            return pn.pane.Alert("No time-domain map yet: *Run time-domain map* runs a coupled time simulation "
+                                 "at each point of a small grid around the operating point.", alert_type="light",
+                                 css_classes=["corrcore-hint"], sizing_mode="stretch_width")
+        layout = (_linear(growth_result, ds) + _points(ds, growth_result, "time_growth", "Time simulation")
+                  + _points(ds, growth_result, "difference", "Time - linear"))
+        layout = layout.opts(hv.opts.Layout(shared_axes=True), hv.opts.Image(width=WIDTH, height=HEIGHT),
+                             hv.opts.Points(width=WIDTH, height=HEIGHT))
+        return pn.pane.HoloViews(layout,
+                                 sizing_mode="stretch_width", css_classes=["corrcore-sweep-maps"])
     about = pn.pane.Markdown(
         "**Time-domain growth map** (`corrcore.sweeps`, docs/sweeps.md): one coupled time simulation per point "
         "(lead-in and one passage over a 10 um roughness) on the app's Dask workers, beside the linear model "
@@ -93,5 +96,5 @@ def sweep_panel(sweep_run, growth_map, start=None):
         run.on_click(start)
         cancel.on_click(sweep_run.cancel)
         parts.append(pn.Row(run, cancel))
-    pane = pn.pane.HoloViews(plots, sizing_mode="stretch_width", css_classes=["corrcore-sweep-maps"])
+    pane = pn.panel(pn.bind(plots, sweep_run.param.result, growth_map.param.result), sizing_mode="stretch_width")
     return pn.Column(*parts, progress, status, pane, sizing_mode="stretch_width")
