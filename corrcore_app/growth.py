@@ -83,7 +83,8 @@ def _solve(inputs: GrowthInputs, speeds_kmh, wavelengths_cm):
     """(GrowthResult, warnings of the model as one string) over the speeds x wavelengths."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result = growth_model(inputs).map(np.asarray(speeds_kmh) * KMH, np.asarray(wavelengths_cm) / 100)
+        # one thread: the server's other lanes (a slider's receptance) keep a core
+        result = growth_model(inputs).map(np.asarray(speeds_kmh) * KMH, np.asarray(wavelengths_cm) / 100, workers=1)
     return result, "; ".join(str(w.message) for w in caught)
 
 

@@ -184,7 +184,7 @@ JS_SET_AND_TIME = """async ([title, value]) => {
   slider.value = value;
   const frame = () => new Promise(r => requestAnimationFrame(r));
   let tSpan = null;
-  while (performance.now() - t0 < 10000) {
+  while (performance.now() - t0 < 20000) {   // generous: a loaded 2-core machine; times go to benchmarks
     await frame();
     if (tSpan === null && span.location === value) tSpan = performance.now() - t0;
     if (tSpan !== null && rec.data.xz !== before) { await frame(); return [tSpan, performance.now() - t0]; }

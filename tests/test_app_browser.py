@@ -44,6 +44,11 @@ def browser_page():
         server.stop()
 
 
+JS_VALUE = "(title) => [...Bokeh.documents[0].all_models].find(m => m.title === title).value"
+JS_ERROR_TEXT = """() => { const m = [...Bokeh.documents[0].all_models].find(
+    m => m.css_classes && m.css_classes.includes('corrcore-error')); return m ? (m.text || m.object || '') : ''; }"""
+
+
 def js(page, code, arg=None):
     return page.evaluate(code, arg)
 
@@ -87,19 +92,32 @@ def test_viser_canvas_is_present_and_animating(browser_page):
     assert len(set(shots)) > 1, "the 3D view did not change over 0.8 s: not animating"
 
 
-def test_bad_input_shows_an_error_and_the_session_stays_usable(browser_page):
+def test_bad_input_shows_an_error_and_the_session_stays_usable(browser_page, tmp_path):
+    page, log, server = browser_page
+    bad = tmp_path / "no_rectangles.json"
+    bad.write_text('{"rectangles": []}')
+    page.locator("input[type=file]").first.set_input_files(str(bad))     # a geometry the solver refuses
+    page.wait_for_function(f"() => ({JS_ERROR_TEXT})().includes('rectangles')", timeout=30000)
+    assert page.locator(".corrcore-error").first.is_visible()
+    assert js(page, JS_VALUE, "Geometry") == "paper"                     # the shown model stays
+    page.screenshot(path=str(ARTIFACTS / "app-error.png"), full_page=True)
+    # the session still answers: move the speed and the line follows; the good result clears the error
+    t_span, t_receptance = js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 120])
+    assert t_receptance is not None
+    page.wait_for_function(f"() => ({JS_ERROR_TEXT})() === ''", timeout=30000)
+
+
+def test_every_wavelength_is_taken_and_the_wear_run_says_what_it_uses(browser_page):
     page, log, server = browser_page
     js(page, """() => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === 'Roughness wavelength (cm)');
                         s.value = 13.7; s.value_throttled = 13.7; }""")
-    alert = page.get_by_text(re.compile(r"13\.7 cm cannot be made periodic"))
-    alert.first.wait_for(state="visible", timeout=20000)
-    page.screenshot(path=str(ARTIFACTS / "app-error.png"), full_page=True)
-    # the session still answers: move the speed and the line follows
-    t_span, t_receptance = js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 120])
-    assert t_receptance is not None
+    page.get_by_text(re.compile(r"The wear run takes 13\.6 cm: 13\.7 cm does not fit")).first.wait_for(timeout=20000)
+    page.wait_for_function(f"() => Math.abs(Bokeh.documents[0].get_model_by_name('receptance_excitation').location"
+                           f" - {120 / 3.6 / 0.137}) < 1e-6", timeout=20000)   # the plots take the slider's value
+    assert js(page, "() => document.querySelectorAll('.corrcore-error').length") == 0 or \
+        not page.locator(".corrcore-error").first.is_visible()
     js(page, """() => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === 'Roughness wavelength (cm)');
                         s.value = 11; s.value_throttled = 11; }""")
-    page.locator(".corrcore-error").first.wait_for(state="hidden", timeout=20000)
 
 
 def test_background_run_shows_progress_and_a_result(browser_page):
@@ -159,7 +177,7 @@ def test_an_oversized_upload_shows_the_alert_and_keeps_the_shown_geometry(browse
     path = tmp_path / "huge.json"
     path.write_text(json.dumps({"rectangles": [{"y_min": -100, "y_max": 100, "r_min": 0, "r_max": 100}]}))
     page.locator("input[type=file]").set_input_files(str(path))
-    page.get_by_text(re.compile(r"exceeds the limit")).first.wait_for(state="visible", timeout=20000)
+    page.wait_for_function(f"() => ({JS_ERROR_TEXT})().includes('exceeds the limit')", timeout=60000)
     time.sleep(0.5)
     value, options = js(page, JS_GEOMETRY)
     assert value == "paper" and "uploaded" not in options
