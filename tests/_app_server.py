@@ -209,3 +209,12 @@ def served_in_process(page, session_lifetime_ms: int | None = None):
         yield f"http://127.0.0.1:{port}/app"
     finally:
         server.stop()
+
+
+def click(page, selector: str, settle: float = 1.0) -> None:
+    """Click the first element of ``selector`` after scrolling it into view and letting the page settle:
+    plots laid out as they scroll in move the button under a click made in the same step."""
+    element = page.locator(selector).first
+    element.scroll_into_view_if_needed()
+    time.sleep(settle)
+    element.click()

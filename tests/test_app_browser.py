@@ -12,7 +12,7 @@ import re
 import time
 
 import pytest
-from _app_server import ARTIFACTS, JS_SET_AND_TIME, AppServer, launch_browser, require_browser, viser_port_of
+from _app_server import ARTIFACTS, JS_SET_AND_TIME, AppServer, click, launch_browser, require_browser, viser_port_of
 
 pytestmark = pytest.mark.browser
 
@@ -122,7 +122,7 @@ def test_every_wavelength_is_taken_and_the_wear_run_says_what_it_uses(browser_pa
 
 def test_background_run_shows_progress_and_a_result(browser_page):
     page, log, server = browser_page
-    page.locator(".corrcore-run button").click()
+    click(page, ".corrcore-run button")
     page.locator("progress.corrcore-progress").wait_for(state="visible", timeout=20000)
     # the plot grows while it runs and the page stays responsive
     page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('study_lines').data.xs.length >= 1",
@@ -142,7 +142,7 @@ def test_short_wear_run_shows_progress_and_a_result(browser_page):
                                   .find(m => m.title === 'Wear: number of simulations');
                         s.value = 2; s.value_throttled = 2; }""")
     time.sleep(0.5)
-    page.locator(".corrcore-wear-run button").click()
+    click(page, ".corrcore-wear-run button")
     page.locator("progress.corrcore-wear-progress").wait_for(state="visible", timeout=20000)
     page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('wear_forces').data.x.length > 0",
                            timeout=90000)

@@ -16,6 +16,7 @@ import pytest
 from _app_server import (
     ARTIFACTS,
     app_page,
+    click,
     launch_browser,
     require_browser,
     served_in_process,
@@ -72,7 +73,9 @@ def _open(browser, url):
     page = context.new_page()
     page.goto(url, timeout=120000)
     page.wait_for_function(READY, timeout=120000)
-    page.wait_for_selector("iframe.corrcore-viser", timeout=30000)
+    # attached is enough (its port is read from it); two software-rendered 3D views can keep a loaded
+    # page's main thread from answering a visibility poll for a while
+    page.wait_for_selector("iframe.corrcore-viser", state="attached", timeout=60000)
     return context, page
 
 
@@ -125,7 +128,7 @@ def test_closing_a_tab_ends_its_wear_run_and_its_scene(served, monkeypatch):
     keep_context, keep = _open(browser, url)           # another session, which must keep its scene
     try:
         hub, other = _hub_of(page), _hub_of(keep)
-        page.locator(".corrcore-wear-run button").click()
+        click(page, ".corrcore-wear-run button")
         _wait(wear_tasks, 30, "the wear tasks")
         time.sleep(1.0)
         n_errors = len(errors.records)
@@ -136,7 +139,11 @@ def test_closing_a_tab_ends_its_wear_run_and_its_scene(served, monkeypatch):
         assert other in open_hubs() and len(other.server.get_clients()) == 1
         _wait(lambda: hub in discarded, SESSION_LIFETIME_MS / 1000 + 30, "Bokeh to discard the closed session")
         time.sleep(1.0)
-        logged = [f"{r.name}: {r.getMessage()}" for r in errors.records[n_errors:]]
+        # a cancel restarts the workers that ran the tab's tasks on purpose (a task cannot be interrupted:
+        # docs/limits.md), and distributed reports the forced close and the restart at ERROR level
+        restart = ("did not shut down within", "to reconnect after restarting")
+        logged = [f"{r.name}: {r.getMessage()}" for r in errors.records[n_errors:]
+                  if not (r.name.startswith("distributed.") and any(m in r.getMessage() for m in restart))]
         assert logged == [], f"errors logged after the tab closed: {logged}"
         assert other in open_hubs()
     finally:
