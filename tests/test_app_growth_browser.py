@@ -15,7 +15,7 @@ from _app_server import ARTIFACTS, AppServer, launch_browser, require_browser, s
 
 pytestmark = pytest.mark.browser
 
-JS_MAP = """() => [...Bokeh.documents[0].all_models].find(m => m.data !== undefined && m.data.phase_deg !== undefined
+JS_MAP = """() => [...Bokeh.documents[0].all_models].find(m => m.data && m.data.phase_deg !== undefined
                                                          && m.data.image !== undefined)"""
 JS_SLIDER = """(title) => [...Bokeh.documents[0].all_models].find(m => m.title === title).value"""
 JS_MAP_VERSION = f"""() => {{ const m = ({JS_MAP})(); if (!m) return null;
