@@ -98,7 +98,7 @@ def _kind(model_kind: str) -> str:
 
 
 @functools.lru_cache(maxsize=16)
-def speed_max_kmh(key: str) -> float:
+def speed_top_kmh(key: str) -> float:
     """Top of the speed range for a geometry (km/h): SPEED_RANGE_KMH's 300 km/h, or, where the thin-disc
     estimate of the lowest critical speed (a backward n >= 2 wave standing still in the fixed frame,
     Omega_c = omega_0 / n at rest) is below 500 km/h, twice that estimate (the centrifugal stiffening
@@ -117,11 +117,11 @@ def speed_max_kmh(key: str) -> float:
 
 @functools.lru_cache(maxsize=32)
 def campbell_diagram(key: str, model_kind: str = "rotating flexible", stress_stiffening: bool = True,
-                     n_speeds: int = CAMPBELL_SPEEDS, top_kmh: float | None = None):
-    """CampbellResult over 0 .. top_kmh (default speed_max_kmh(key)) for a geometry key (memoised)."""
+                     n_speeds: int = CAMPBELL_SPEEDS, speed_max_kmh: float | None = None):
+    """CampbellResult over 0 .. speed_max_kmh (default speed_top_kmh(key)) for a geometry key (memoised)."""
     from corrcore.wheelset import campbell
     model = wheelset_model(key)
-    top = speed_max_kmh(key) if top_kmh is None else top_kmh
+    top = speed_top_kmh(key) if speed_max_kmh is None else speed_max_kmh
     speeds = np.linspace(0.0, top, int(n_speeds)) * KMH / rolling_radius(model)
     return campbell(model, speeds, f_max_hz=CAMPBELL_F_MAX_HZ, stress_stiffening=stress_stiffening,
                     model_kind=_kind(model_kind))

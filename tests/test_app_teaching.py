@@ -57,7 +57,7 @@ def test_the_speed_range_follows_the_geometry(paper_model):
     state.speed_kmh = 250.0
     state.geometry = "thin-disc"
     top = state.param.speed_kmh.bounds[1]
-    assert top == C.speed_max_kmh("thin-disc") > 471 and state.campbell.speed_kmh[-1] == pytest.approx(top)
+    assert top == C.speed_top_kmh("thin-disc") > 471 and state.campbell.speed_kmh[-1] == pytest.approx(top)
     assert state.excitation["x"][-1] == pytest.approx(top) and state.speed_kmh == 250.0
     back = next(b for b in state.campbell.branches if b.harmonic == 2 and b.direction == "backward")
     f = np.abs(np.asarray(back.frequency_hz))
