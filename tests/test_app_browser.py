@@ -55,7 +55,9 @@ def js(page, code, arg=None):
 
 def test_page_loads_with_no_failed_or_external_request(browser_page):
     page, log, server = browser_page
-    page.wait_for_selector("iframe.corrcore-viser", timeout=30000)
+    page.wait_for_selector("iframe.corrcore-viser", state="attached", timeout=90000)
+    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('receptance_now').data.f.length > 0",
+                           timeout=90000)
     time.sleep(2.0)                                   # let the viser client load its assets too
     page.screenshot(path=str(ARTIFACTS / "app-loaded.png"), full_page=True)
     external = [u for u in log["requests"] if not u.startswith(LOCAL)]
