@@ -122,18 +122,20 @@ def test_every_wavelength_is_taken_and_the_wear_run_says_what_it_uses(browser_pa
                         s.value = 11; s.value_throttled = 11; }""")
 
 
+# The runs' bounds are generous: on a fresh clone the Dask workers compile the numba kernels before their
+# first step (minutes on a loaded 2-core machine); the tests check what shows, benchmarks time it.
 def test_background_run_shows_progress_and_a_result(browser_page):
     page, log, server = browser_page
     click(page, ".corrcore-run button")
-    page.locator("progress.corrcore-progress").wait_for(state="visible", timeout=20000)
+    page.locator("progress.corrcore-progress").wait_for(state="visible", timeout=120000)
     # the plot grows while it runs and the page stays responsive
     page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('study_lines').data.xs.length >= 1",
-                           timeout=30000)
+                           timeout=240000)
     t_span, t_receptance = js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 90])
     assert t_receptance is not None
     page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('study_lines').data.xs.length === 7",
-                           timeout=60000)
-    page.get_by_text("Done: 7 track models").wait_for(timeout=10000)
+                           timeout=240000)
+    page.get_by_text("Done: 7 track models").wait_for(timeout=120000)
     page.screenshot(path=str(ARTIFACTS / "app-study.png"), full_page=True)
     print(f"slider during the run: receptance {t_receptance:.0f} ms")
 
@@ -145,9 +147,9 @@ def test_short_wear_run_shows_progress_and_a_result(browser_page):
                         s.value = 2; s.value_throttled = 2; }""")
     time.sleep(0.5)
     click(page, ".corrcore-wear-run button")
-    page.locator("progress.corrcore-wear-progress").wait_for(state="visible", timeout=20000)
+    page.locator("progress.corrcore-wear-progress").wait_for(state="visible", timeout=120000)
     page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('wear_forces').data.x.length > 0",
-                           timeout=90000)
+                           timeout=300000)
     t_span, t_receptance = js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 133])   # responsive while it runs
     assert t_receptance is not None
     # a second browser session works at the same time
@@ -155,10 +157,10 @@ def test_short_wear_run_shows_progress_and_a_result(browser_page):
     other.goto(server.url)
     other.wait_for_function("() => window.Bokeh && Bokeh.documents.length > 0 && "
                             "Bokeh.documents[0].get_model_by_name('receptance_now') && "
-                            "Bokeh.documents[0].get_model_by_name('receptance_now').data.f.length > 0", timeout=60000)
+                            "Bokeh.documents[0].get_model_by_name('receptance_now').data.f.length > 0", timeout=240000)
     assert js(other, JS_SET_AND_TIME, ["Speed V (km/h)", 210])[1] is not None
     other.close()
-    page.get_by_text(re.compile(r"Done: 2 simulations")).first.wait_for(timeout=90000)
+    page.get_by_text(re.compile(r"Done: 2 simulations")).first.wait_for(timeout=300000)
     n_profiles = js(page, "() => Bokeh.documents[0].get_model_by_name('wear_profiles').data.xs.length")
     assert n_profiles == 2
     assert js(page, "() => Bokeh.documents[0].get_model_by_name('wear_forces_rigid').data.x.length") > 0
@@ -179,7 +181,7 @@ def test_an_oversized_upload_shows_the_alert_and_keeps_the_shown_geometry(browse
     path = tmp_path / "huge.json"
     path.write_text(json.dumps({"rectangles": [{"y_min": -100, "y_max": 100, "r_min": 0, "r_max": 100}]}))
     page.locator("input[type=file]").set_input_files(str(path))
-    page.wait_for_function(f"() => ({JS_ERROR_TEXT})().includes('exceeds the limit')", timeout=60000)
+    page.wait_for_function(f"() => ({JS_ERROR_TEXT})().includes('exceeds the limit')", timeout=240000)
     time.sleep(0.5)
     value, options = js(page, JS_GEOMETRY)
     assert value == "paper" and "uploaded" not in options
