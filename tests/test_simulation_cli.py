@@ -168,15 +168,12 @@ def test_loss_of_contact_is_reported_and_warned(capsys):
 ])
 def test_work_is_bounded_before_anything_is_built(capsys, extra, words):
     """Hostile sizes (docs/limits.md): refused in one line naming the estimate and the limit,
-    within a second, before the track or the wheelset is built."""
-    import time
+    before the track or the wheelset is built (the time it takes: benchmarks/bench_app.py, refusals)."""
     base = ["--speed-kmh", "142", "--wavelength-m", "0.1", "--amplitude-m", "1e-4"]
     args = base + extra
     if "--speed-kmh" in extra:
         args = extra + base[2:]
-    t0 = time.perf_counter()
     code, out, err = run_cli(capsys, "simulate", *args)
     assert code == 2 and out == "" and err.count("\n") == 1, err
-    assert time.perf_counter() - t0 < 2.0
     for w in words:
         assert w in err

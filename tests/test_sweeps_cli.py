@@ -18,7 +18,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -234,8 +233,7 @@ def test_sweep_on_a_scheduler_started_with_dask_scheduler_and_dask_worker(tmp_pa
     assert_equals_reference(result, serial_reference)
     from corrcore.sweeps import read
     assert read(out)["point_status"].values.min() == 1
-    t0 = time.perf_counter()                   # a rerun finds every point done and computes nothing
+    # a rerun finds every point done and computes nothing (it says so; no cluster is started)
     again = subprocess.run(p.args, capture_output=True, text=True, env=env(), timeout=600)
     assert again.returncode == 0 and "6 of 6 points done, 0 to run" in again.stderr
     assert json.loads(again.stdout)["wear_max_m"] == result["wear_max_m"]
-    assert time.perf_counter() - t0 < 120
