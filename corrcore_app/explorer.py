@@ -25,10 +25,12 @@ import panel as pn
 import param
 
 from corrcore_app import compute as C
+from corrcore_app.compare_view import ComparePlots
 from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
-from corrcore_app.layout import downloads, main_area, runs_panel, sidebar
+from corrcore_app.layout import downloads, main_area, run_list_card, runs_panel, sidebar
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
-from corrcore_app.state import LANES, ExplorerState, slow_computing, status_markdown
+from corrcore_app.state import ExplorerState
+from corrcore_app.status import LANES, slow_computing, status_markdown
 from corrcore_app.viewer3d import DISPLAY_HZ
 
 log = logging.getLogger(__name__)
@@ -75,6 +77,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self.track = TrackPlot()
         self.study_plot = StudyPlot(title="Track what-if: midspan receptance as the parameter varies")
         self.wear_plots = WearPlots()
+        self.compare_plots = ComparePlots()
         self.campbell.lines.selected.on_change("indices", self._on_branch_tap)
         super().__init__(state=state)
 
@@ -275,7 +278,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         main = main_area(pn.Column(self._alert(), pn.Row(spinner, self._status()), sizing_mode="stretch_width"),
                          self.campbell.figure, view3d, self.receptance.figure, self.track.figure,
                          self.growth_panel(), runs_panel(self.state, self.study_plot, self.wear_plots, buttons),
-                         buttons)
+                         run_list_card(self.state, self.compare_plots, buttons), buttons)
         self._sync_url()
         self.state.initialise()                   # starts the background work; its results wait for the page
         # one root per area: Bokeh recomputes the document's model graph once per root added (1.2 s for

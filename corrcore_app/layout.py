@@ -98,6 +98,12 @@ def runs_panel(state, study_plot, wear_plots, buttons):
     return pn.Column(wear, pn.layout.Divider(), study, sizing_mode="stretch_width")
 
 
+def run_list_card(state, compare_plots, buttons):
+    """The run list (corrcore_app.compare_view): the finished runs' table and overlaid curves."""
+    from corrcore_app.compare_view import runs_card
+    return runs_card(state.runs, compare_plots, buttons["runs"])
+
+
 def download(state, label: str, filename: str, make, ready) -> pn.widgets.FileDownload:
     """A download button of ``make(state)`` (text or bytes, corrcore_app.export), enabled once ``ready``
     (a parameter reference, truthy when the data exists)."""
@@ -130,6 +136,7 @@ def downloads(state) -> dict:
                  d("Profiles CSV", "wear_profiles.csv", X.wear_csv, wear_ready),
                  d("Wear run JSON", "wear_run.json", X.wear_json, wear_ready)],
         "study": [d("Study CSV", "track_study.csv", X.study_csv, state.study.param.results.rx.bool())],
+        "runs": [d("Run list CSV", "run_list.csv", X.runs_csv, state.runs.param.runs.rx.bool())],
     }
 
 
@@ -143,9 +150,10 @@ def _card(content, title: str):
     return pn.Card(content, title=title, sizing_mode="stretch_width", collapsible=False)
 
 
-def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, growth, runs, buttons) -> list:
-    """The main area: the status header, then Campbell and 3D, the two receptances, the growth map, the runs;
-    ``buttons``: the download buttons by card (downloads())."""
+def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, growth, runs, run_list,
+              buttons) -> list:
+    """The main area: the status header, then Campbell and 3D, the two receptances, the growth map, the runs
+    and the run list; ``buttons``: the download buttons by card (downloads())."""
     bokeh = lambda figure, key: pn.Column(pn.pane.Bokeh(figure, sizing_mode="stretch_width"),   # noqa: E731
                                           pn.Row(*buttons[key]), sizing_mode="stretch_width")
     return [
@@ -157,4 +165,5 @@ def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, 
         _card(pn.Column(growth, pn.Row(*buttons["growth"]), sizing_mode="stretch_width"),
               "Growth-rate map: does the roughness grow here?"),
         _card(runs, "Runs: wear and what-if studies"),
+        _card(run_list, "Run list: compare the finished runs"),
     ]

@@ -154,8 +154,9 @@ class StudyPlot:
         fig = figure(height=height, sizing_mode="stretch_width", tools=TOOLS, title=title,
                      x_axis_type="log" if log_x else "linear", y_axis_type="log" if log_y else "linear",
                      x_axis_label=x_label, y_axis_label=y_label, name="study_figure")
-        r = fig.multi_line("xs", "ys", source=self.source, line_color="color", line_width=2)
+        r = fig.multi_line("xs", "ys", source=self.source, line_color="color", line_width=2, legend_field="label")
         fig.add_tools(HoverTool(renderers=[r], tooltips=[("", "@label")]))
+        fig.legend.location, fig.legend.label_text_font_size = "bottom_left", "10px"   # the factors' values
         self.figure = fig
 
     def clear(self) -> None:

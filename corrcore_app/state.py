@@ -14,7 +14,9 @@ Errors: an input the solver rejects (:class:`corrcore.errors.InputError`, the us
 inputs return to what the results show. A later request that succeeds clears the error.
 
 Runs (study, wear, sweep: :mod:`corrcore_app.runs`, :mod:`corrcore_app.sweep_run`, on the app's Dask client)
-start from the current inputs; the growth map (:attr:`~ExplorerState.growth`) follows them.
+start from the current inputs; a finished wear run or study joins the session's run list
+(:attr:`~ExplorerState.runs`, :mod:`corrcore_app.run_list`) to be compared; the growth map
+(:attr:`~ExplorerState.growth`) follows the inputs.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from corrcore_app import compute as C
 from corrcore_app import growth as G
 from corrcore_app.engine import Engine
 from corrcore_app.inputs import STUDY_FACTORS, TRACK_INPUTS, ExplorerInputs
+from corrcore_app.run_list import RunList, study_record, wear_record
 from corrcore_app.runner import RunCache
 from corrcore_app.runs import TrackStudy, WearRun
 from corrcore_app.sweep_run import SweepRun
@@ -39,33 +42,6 @@ log = logging.getLogger(__name__)
 # finished runs, shared by the sessions (keys: every parameter; a study ~70 kB, a 100-simulation wear run ~10 MB)
 SHARED_STUDIES = RunCache(max_entries=32, max_bytes=32 * 2**20)
 SHARED_WEAR = RunCache(max_entries=16, max_bytes=256 * 2**20)
-
-COMPUTING = {"wheelset": "wheelset model and Campbell diagram", "receptance": "wheelset receptance",
-             "track": "track receptance", "scene": "3D scene", "growth": "growth-rate map",
-             "growth_fine": "growth-rate map (fine grid)", "growth_point": "growth at the operating point"}
-"""What each kind of background computation computes, in the user's words."""
-LANES = {"wheelset": "wheelset", "track": "track", "growth": "growth", "growth_fine": "growth",
-         "growth_point": "growth"}
-"""Lanes of a ThreadEngine (corrcore_app.engine): the wheelset (seconds to minutes when a model is built),
-the track (0.1 - 2 s) and the growth map (0.3 - 2 s; its kinds share one growth model, so one thread)
-each have a thread; the quick kinds (receptance, scene) share one, in order."""
-SLOW = ("wheelset",)
-"""Kinds that take seconds (a new model may be built): the status line names them while they run. The
-others take tens of milliseconds; a view shows them by its busy indicator, not by rewriting the status
-line at every slider step (which would re-lay out the page in the browser each time)."""
-
-
-def slow_computing(computing: list) -> bool:
-    """True while a slow kind (SLOW) computes."""
-    return any(k in SLOW for k in computing)
-
-
-def status_markdown(status: str, computing: list) -> str:
-    """The status line: what is being computed while a slow kind runs (or before the first results),
-    else the description of what is shown."""
-    if computing and (not status or slow_computing(computing)):
-        return "Computing: " + ", ".join(COMPUTING.get(k, k) for k in computing) + " ..."
-    return status
 
 
 class ExplorerState(ExplorerInputs):
@@ -98,6 +74,8 @@ class ExplorerState(ExplorerInputs):
     study = param.ClassSelector(class_=TrackStudy, constant=True, precedence=-1, doc="the track what-if study")
     wear = param.ClassSelector(class_=WearRun, constant=True, precedence=-1, doc="the wear simulation")
     sweep = param.ClassSelector(class_=SweepRun, constant=True, precedence=-1, doc="the time-domain growth map")
+    runs = param.ClassSelector(class_=RunList, constant=True, precedence=-1,
+                               doc="the finished wear runs and studies of the session, to compare")
 
     def __init__(self, engine: Engine | None = None, study_cache: RunCache | None = None,
                  wear_cache: RunCache | None = None, **params):
@@ -113,6 +91,7 @@ class ExplorerState(ExplorerInputs):
             self.wear = WearRun(self.engine, SHARED_WEAR if wear_cache is None else wear_cache, report=self.report)
             self.growth = G.GrowthMap(self._submit, self._cancel)
             self.sweep = SweepRun(self.engine, report=self.report)
+            self.runs = RunList()
 
     def initialise(self) -> ExplorerState:
         """Start: compute every result once (in the background with a thread engine); idempotent."""
@@ -431,8 +410,13 @@ class ExplorerState(ExplorerInputs):
 
     # -- runs ------------------------------------------------------------------------------------
     async def run_study(self, *events) -> list:
-        """The track what-if study of study_parameter around the current track (STUDY_FACTORS)."""
-        return await self.study.run(self.track_inputs(), self.study_parameter, STUDY_FACTORS)
+        """The track what-if study of study_parameter around the current track (STUDY_FACTORS); a finished
+        study joins the run list."""
+        base, parameter = self.track_inputs(), self.study_parameter
+        results = await self.study.run(base, parameter, STUDY_FACTORS)
+        self.engine.deliver(lambda: self.runs.add(study_record(self.runs.next_number(), base, parameter,
+                                                               STUDY_FACTORS, results)))
+        return results
 
     async def run_wear(self, *events) -> list:
         """The wear run of the current inputs; a refused input is reported and nothing runs."""
@@ -441,7 +425,12 @@ class ExplorerState(ExplorerInputs):
         except InputError as exc:
             self.engine.deliver(lambda exc=exc: self.report(exc))
             return []
-        return await self.wear.run(inputs, self.paper_case())
+        names = (self.geometry, self.model_kind)
+        track = self.track_curves if self.track_shown == self.track_inputs() else None
+        results = await self.wear.run(inputs, self.paper_case())
+        self.engine.deliver(lambda: self.runs.add(wear_record(self.runs.next_number(), inputs, results, *names,
+                                                              track_curves=track)))
+        return results
 
     async def run_sweep(self, *events):
         """The time-domain growth map around the operating point (corrcore_app.sweep_run.sweep_spec)."""

@@ -1,0 +1,31 @@
+"""The status line's words: what each kind of background computation of the state computes, which kinds
+are slow enough to name while they run, and the engine lanes they run on. No Panel or Bokeh here."""
+
+from __future__ import annotations
+
+COMPUTING = {"wheelset": "wheelset model and Campbell diagram", "receptance": "wheelset receptance",
+             "track": "track receptance", "scene": "3D scene", "growth": "growth-rate map",
+             "growth_fine": "growth-rate map (fine grid)", "growth_point": "growth at the operating point"}
+"""What each kind of background computation computes, in the user's words."""
+LANES = {"wheelset": "wheelset", "track": "track", "growth": "growth", "growth_fine": "growth",
+         "growth_point": "growth"}
+"""Lanes of a ThreadEngine (corrcore_app.engine): the wheelset (seconds to minutes when a model is built),
+the track (0.1 - 2 s) and the growth map (0.3 - 2 s; its kinds share one growth model, so one thread)
+each have a thread; the quick kinds (receptance, scene) share one, in order."""
+SLOW = ("wheelset",)
+"""Kinds that take seconds (a new model may be built): the status line names them while they run. The
+others take tens of milliseconds; a view shows them by its busy indicator, not by rewriting the status
+line at every slider step (which would re-lay out the page in the browser each time)."""
+
+
+def slow_computing(computing: list) -> bool:
+    """True while a slow kind (SLOW) computes."""
+    return any(k in SLOW for k in computing)
+
+
+def status_markdown(status: str, computing: list) -> str:
+    """The status line: what is being computed while a slow kind runs (or before the first results),
+    else the description of what is shown."""
+    if computing and (not status or slow_computing(computing)):
+        return "Computing: " + ", ".join(COMPUTING.get(k, k) for k in computing) + " ..."
+    return status
