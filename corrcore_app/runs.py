@@ -13,6 +13,7 @@ state's error line). No Panel or Bokeh here.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 import param
@@ -45,6 +46,16 @@ class _Run(param.Parameterized):
     def close(self) -> None:
         """Cancel this run (its tasks) and refuse every later one (the session has ended)."""
         self.runner.close()
+
+
+def time_left(elapsed_s: float, done: float, total: float) -> str:
+    """", about 1 min 20 s left": the time left of a run whose ``done`` of ``total`` equal steps took
+    ``elapsed_s`` (the CLI's ETA, corrcore.sweeps.engine, in words); '' before the first step."""
+    if done <= 0 or total <= done:
+        return ""
+    s = round(elapsed_s * (total - done) / done)
+    text = f"{s // 60} min {s % 60:02d} s" if s >= 60 else f"{s} s"
+    return f", about {text} left"
 
 
 def study_curve(base: C.TrackInputs, parameter: str, factor: float) -> dict:
@@ -118,7 +129,12 @@ class WearRun(_Run):
         def on_step(done, total, part):
             pieces.append(part)
             kind, data = part
-            self._show(progress=done / total, results=list(pieces), **self._piece(kind, data, profiles, seen))
+            values = self._piece(kind, data, profiles, seen)
+            if kind == "passage":
+                seen["evolution_t0"] = time.perf_counter()        # the evolution starts: simulations from now
+            elif kind == "profile":                               # the ETA of the simulations (the CLI's)
+                values["status"] += time_left(time.perf_counter() - seen["evolution_t0"], data["k"], data["total"])
+            self._show(progress=done / total, results=list(pieces), **values)
         message = ""
         try:
             results = await self.runner.run(inputs, lambda: wear_steps(inputs, self.runner.cancelled),

@@ -23,6 +23,7 @@ in ``corrcore_app.growth.GROWTH_UNIT`` (1e6 x growth rate per passage):
 from __future__ import annotations
 
 import asyncio
+import time
 import warnings
 
 import numpy as np
@@ -31,7 +32,7 @@ import param
 from corrcore_app import compute as C
 from corrcore_app import growth as G
 from corrcore_app.runner import Cancelled, RunCache
-from corrcore_app.runs import _Run
+from corrcore_app.runs import _Run, time_left
 
 SPEEDS, WAVELENGTHS = 4, 5
 """Default grid: speeds x wavelengths (20 points: 10 - 30 s a point on one worker for the paper cases)."""
@@ -124,27 +125,34 @@ class SweepRun(_Run):
     """A time-domain growth map over a small grid, with the linear model at the same points."""
 
     result = param.Parameter(None, doc="the sweep's xarray Dataset (module docstring), None before the first")
+    speeds = param.Integer(SPEEDS, bounds=(1, 8), label="Sweep: speeds", doc="speeds of the default grid")
+    wavelengths = param.Integer(WAVELENGTHS, bounds=(1, 8), label="Sweep: wavelengths",
+                                doc="wavelengths of the default grid (before snapping to the ring; equal ones merge)")
 
     def __init__(self, engine=None, cache: RunCache | None = None, report=None, **params):
         super().__init__(engine, SHARED_SWEEPS if cache is None else cache, report, **params)
 
     async def run(self, inputs: G.GrowthInputs | None, speed_kmh: float = 0.0, wavelength_cm: float = 0.0,
                   spec=None):
-        """Run (or replay) the sweep ``spec`` (default: :func:`sweep_spec` around speed_kmh,
-        wavelength_cm for ``inputs``) and compare with the linear model of ``inputs``; returns the
-        Dataset (None if cancelled or failed)."""
+        """Run (or replay) the sweep ``spec`` (default: :func:`sweep_spec` of ``speeds`` x ``wavelengths``
+        points around speed_kmh, wavelength_cm for ``inputs``) and compare with the linear model of
+        ``inputs``; returns the Dataset (None if cancelled or failed)."""
         from corrcore.sweeps import check_spec
         self._show(progress=0.0, running=True, status="Running: starting the sweep ...")
         ds, message = None, ""
         try:
             if spec is None:
-                spec = await asyncio.to_thread(sweep_spec, inputs, speed_kmh, wavelength_cm)
+                spec = await asyncio.to_thread(sweep_spec, inputs, speed_kmh, wavelength_cm, self.speeds,
+                                               self.wavelengths)
             await asyncio.to_thread(check_spec, spec)
             total = spec.size
 
+            t0 = time.perf_counter()
+
             def on_step(done, total, part):
                 failed = "; a point failed" if part[1].get("error") else ""
-                self._show(progress=done / total, status=f"Running: {done} of {total} points{failed}")
+                left = time_left(time.perf_counter() - t0, done, total)
+                self._show(progress=done / total, status=f"Running: {done} of {total} points{left}{failed}")
             points = await self.runner.run(spec.input_hash(), lambda: point_steps(spec, self.runner.cancelled),
                                            total, on_step)
             ds = await asyncio.to_thread(assemble, spec, points, inputs)

@@ -1,11 +1,12 @@
 """The sweep panel: the time-domain growth map of a SweepRun beside the linear map, on one colour scale.
 
-Three HoloViews plots over speed (km/h) x wavelength (cm), each a ``hv.DynamicMap`` on the run
-objects' parameters: the linear map (``growth_map.result``, an ``hv.Image``) with the sweep's points
-marked; the sweep's time-simulation growth at its points (``hv.Points`` coloured by it); and the
+Three HoloViews plots over speed (km/h) x wavelength (cm), side by side, redrawn when the sweep's result
+or the linear map changes: the linear map (``growth_map.result``, an ``hv.Image``) with the sweep's
+points marked; the sweep's time-simulation growth at its points (``hv.Points`` coloured by it); and the
 difference time - linear at those points. All three in ``corrcore_app.growth.GROWTH_UNIT`` with the
-linear map's colour limit (``growth_map.result["colour_limit"]``), diverging colours with 0 neutral.
-This only draws: :class:`corrcore_app.sweep_run.SweepRun` computes.
+linear map's colour limit (``growth_map.result["colour_limit"]``), diverging colours with 0 neutral,
+on the same axes. Also the grid's size (speeds x wavelengths), Run / Cancel, progress with the time
+left, and the status line. This only draws: :class:`corrcore_app.sweep_run.SweepRun` computes.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ SPEED = hv.Dimension("speed_kmh", label="Speed V", unit="km/h")
 WAVELENGTH = hv.Dimension("wavelength_cm", label="Roughness wavelength", unit="cm")
 GROWTH = hv.Dimension("growth", label="Growth", unit=G.GROWTH_UNIT)
 HEIGHT = 340
-WIDTH = 330
+WIDTH = 290
 
 
 def colour_limit(growth_result) -> float:
@@ -67,18 +68,30 @@ def sweep_panel(sweep_run, growth_map, start=None):
     Run / Cancel (``start``: what the Run button calls, e.g. the state's run_sweep; without it no
     buttons), progress, status and the three plots (module docstring)."""
     def plots(ds, growth_result):
-        # built when there is a sweep to show (a layout of live maps in the page before then kept the
-        # page from reporting itself loaded, so nothing else reached it)
-        if ds is None:
-            return pn.pane.Alert("No time-domain map yet: *Run time-domain map* runs a coupled time simulation "
-                                 "at each point of a small grid around the operating point.", alert_type="light",
-                                 css_classes=["corrcore-hint"], sizing_mode="stretch_width")
-        layout = (_linear(growth_result, ds) + _points(ds, growth_result, "time_growth", "Time simulation")
-                  + _points(ds, growth_result, "difference", "Time - linear"))
-        layout = layout.opts(hv.opts.Layout(shared_axes=True), hv.opts.Image(width=WIDTH, height=HEIGHT),
-                             hv.opts.Points(width=WIDTH, height=HEIGHT))
-        return pn.pane.HoloViews(layout,
-                                 sizing_mode="stretch_width", css_classes=["corrcore-sweep-maps"])
+        limits = dict(xlim=(10.0, 300.0), ylim=(3.0, 30.0), width=WIDTH, height=HEIGHT, responsive=False)
+        return (_linear(growth_result, ds).opts(hv.opts.Image(**limits)),
+                _points(ds, growth_result, "time_growth", "Time simulation").opts(**limits),
+                _points(ds, growth_result, "difference", "Time - linear").opts(**limits))
+    # three panes side by side, their objects replaced when a sweep or the linear map changes, hidden
+    # until the first sweep. (Measured in the served page: one hv.Layout of the three, or a pane rebuilt
+    # by pn.bind, drew its figures at zero size when it came after the page had loaded; and the panes'
+    # own `visible` is not set, as Panel 1.9 fails to pass it on to the plot's Bokeh pane.)
+    maps = [pn.pane.HoloViews(None, css_classes=["corrcore-sweep-maps"]) for _ in range(3)]
+    box = pn.Row(*maps, visible=False, sizing_mode="stretch_width")
+
+    def show(*events):
+        ds = sweep_run.result
+        if ds is not None:
+            for pane, plot in zip(maps, plots(ds, growth_map.result)):
+                pane.object = plot
+        box.visible = ds is not None
+    sweep_run.param.watch(show, "result")
+    growth_map.param.watch(lambda *e: sweep_run.result is not None and show(), "result")
+    show()
+    hint = pn.pane.Alert("No time-domain map yet: *Run time-domain map* runs a coupled time simulation at each "
+                         "point of a small grid around the operating point.", alert_type="light",
+                         css_classes=["corrcore-hint"], sizing_mode="stretch_width",
+                         visible=sweep_run.param.result.rx.is_(None))
     about = pn.pane.Markdown(
         "**Time-domain growth map** (`corrcore.sweeps`, docs/sweeps.md): one coupled time simulation per point "
         "(lead-in and one passage over a 10 um roughness) on the app's Dask workers, beside the linear model "
@@ -95,6 +108,7 @@ def sweep_panel(sweep_run, growth_map, start=None):
                                    disabled=sweep_run.param.running.rx.not_())
         run.on_click(start)
         cancel.on_click(sweep_run.cancel)
-        parts.append(pn.Row(run, cancel))
-    pane = pn.panel(pn.bind(plots, sweep_run.param.result, growth_map.param.result), sizing_mode="stretch_width")
-    return pn.Column(*parts, progress, status, pane, sizing_mode="stretch_width")
+        grid = [pn.widgets.IntInput.from_param(sweep_run.param[name], width=130, css_classes=[f"corrcore-sweep-{name}"])
+                for name in ("speeds", "wavelengths")]
+        parts.append(pn.Row(*grid, run, cancel))
+    return pn.Column(*parts, progress, status, hint, box, sizing_mode="stretch_width")

@@ -59,8 +59,8 @@ class AppServer:
             if self.proc.poll() is not None:
                 raise RuntimeError("panel serve exited:\n" + "\n".join(self.output))
             if any("3D views (viser)" in ln for ln in self.output):
-                try:
-                    urllib.request.urlopen(f"http://127.0.0.1:{self.port}/", timeout=2)
+                try:    # a path that is no app: "/" redirects to the app, and each probe would open a session
+                    urllib.request.urlopen(f"http://127.0.0.1:{self.port}/corrcore-probe", timeout=5)
                     break
                 except urllib.error.HTTPError:
                     break                        # the server answers
@@ -184,7 +184,7 @@ JS_SET_AND_TIME = """async ([title, value]) => {
   slider.value = value;
   const frame = () => new Promise(r => requestAnimationFrame(r));
   let tSpan = null;
-  while (performance.now() - t0 < 20000) {   // generous: a loaded 2-core machine; times go to benchmarks
+  while (performance.now() - t0 < 60000) {   // generous: a loaded 2-core machine; times go to benchmarks
     await frame();
     if (tSpan === null && span.location === value) tSpan = performance.now() - t0;
     if (tSpan !== null && rec.data.xz !== before) { await frame(); return [tSpan, performance.now() - t0]; }

@@ -164,6 +164,10 @@ def test_short_wear_run_shows_progress_and_a_result(browser_page):
     n_profiles = js(page, "() => Bokeh.documents[0].get_model_by_name('wear_profiles').data.xs.length")
     assert n_profiles == 2
     assert js(page, "() => Bokeh.documents[0].get_model_by_name('wear_forces_rigid').data.x.length") > 0
+    # the finished run joins the run list: a row of the table, its profile overlaid in its colour
+    page.locator(".corrcore-runs-table tbody tr").first.wait_for(timeout=60000)
+    assert page.locator(".corrcore-runs-table tbody tr").count() == 1
+    assert js(page, "() => Bokeh.documents[0].get_model_by_name('compare_profile').data.xs.length") == 1
     page.screenshot(path=str(ARTIFACTS / "app-wear.png"), full_page=True)
     print(f"slider during the wear run: receptance {t_receptance:.0f} ms")
 

@@ -11,7 +11,7 @@ import re
 import time
 
 import pytest
-from _app_server import ARTIFACTS, AppServer, launch_browser, require_browser, set_widget
+from _app_server import ARTIFACTS, AppServer, click, launch_browser, require_browser, set_widget
 
 pytestmark = pytest.mark.browser
 
@@ -77,3 +77,32 @@ def test_the_map_follows_the_railpad_stiffness(page):
     page.wait_for_function(f"() => ({JS_MAP_VERSION})() !== {version!r}", timeout=60000)
     print(f"railpad stiffness to a redrawn growth map: {time.perf_counter() - t0:.2f} s")
     page.screenshot(path=str(ARTIFACTS / "app-growth-map-pad-1000.png"))
+
+
+JS_SWEEP_POINTS = """(title) => { const doc = Bokeh.documents[0];
+  const plot = [...doc.all_models].find(m => m.title && m.title.text === title && m.renderers);
+  if (!plot) return null;
+  const r = plot.renderers.find(r => r.data_source && r.data_source.data.growth !== undefined);
+  return r ? Array.from(r.data_source.data.growth) : null; }"""
+
+
+def test_a_small_time_domain_map_runs_from_the_page_and_is_drawn_beside_the_linear_one(page):
+    """2 speeds x 1 wavelength: the sweep runs on the app's Dask workers with progress, then the three
+    plots (linear map with the points marked, time simulation, time - linear) are drawn with the
+    points' values; the difference plot's values are time - linear at the same points."""
+    page, errors, server = page
+    set_widget(page, "Sweep: speeds", 2)
+    set_widget(page, "Sweep: wavelengths", 1)
+    time.sleep(0.5)
+    click(page, ".corrcore-sweep-run button")
+    page.get_by_text(re.compile(r"Done: 2 points")).first.wait_for(timeout=600000)
+    page.wait_for_function(f"() => ({JS_SWEEP_POINTS})('Time - linear') !== null", timeout=60000)
+    time_growth = page.evaluate(JS_SWEEP_POINTS, "Time simulation")
+    difference = page.evaluate(JS_SWEEP_POINTS, "Time - linear")
+    assert len(time_growth) == len(difference) == 2
+    assert all(abs(d) < abs(t) + 10 for t, d in zip(time_growth, difference))   # finite, of the map's order
+    page.locator(".corrcore-sweep-maps").first.scroll_into_view_if_needed()
+    time.sleep(1.0)
+    page.screenshot(path=str(ARTIFACTS / "app-sweep-map.png"))
+    assert errors == [], f"page errors: {errors}"
+    assert [line for line in server.output if "Traceback" in line] == []

@@ -30,6 +30,9 @@ def session():
             browser = launch_browser(pw)
             page = browser.new_page(viewport={"width": 1400, "height": 1000}, accept_downloads=True)
             page.goto(server.url + "?speed_kmh=150&wavelength_cm=15.6&pad_stiffness_MN_m=700&geometry=bogus")
+            # the refusal's toast shows for 8 s from the page's first render: looked for at once (on a loaded
+            # machine the plots' data can come later than that)
+            page.get_by_text("is not valid here and was ignored").first.wait_for(timeout=120000)
             page.wait_for_function("() => window.Bokeh && Bokeh.documents.length > 0 && "
                                    "Bokeh.documents[0].get_model_by_name('campbell_lines').data.xs.length > 0",
                                    timeout=120000)
@@ -40,11 +43,12 @@ def session():
 
 
 def test_a_link_opens_the_same_view(session):
+    """The link's inputs are on show; its invalid geometry was reported (the fixture waited for the
+    message) and the shown geometry is the default."""
     page, server = session
     assert page.evaluate(JS_VALUE, "Speed V (km/h)") == 150
     assert page.evaluate(JS_VALUE, "Roughness wavelength (cm)") == 15.6
     assert page.evaluate(JS_VALUE, "Railpad stiffness (MN/m)") == 700
-    page.get_by_text("is not valid here and was ignored").first.wait_for(timeout=20000)
     assert page.evaluate(JS_VALUE, "Geometry") == "paper"
 
 

@@ -85,7 +85,8 @@ def test_the_table_shows_the_inputs_that_differ_and_the_legend_names_them():
     assert {"speed (km/h)", "wavelength (cm)", "roughness change (%)", "troughs / crests"} <= set(columns)
     pad = columns.index("railpad stiffness (MN/m)")
     assert [row[pad] for row in rows] == ["350", "1000"]
-    assert [runs.legend(r) for r in runs.runs] == ["#1 railpad stiffness (MN/m) 350", "#2 railpad stiffness (MN/m) 1000"]
+    assert [runs.legend(r) for r in runs.runs] == ["#1 railpad stiffness (MN/m) 350",
+                                                   "#2 railpad stiffness (MN/m) 1000"]
     html = table_html(runs)
     assert html.count("<tr>") == 3 and PALETTE[0] in html and PALETTE[1] in html
     base = C.TrackInputs()
@@ -110,8 +111,8 @@ def test_a_railpad_what_if_is_kept_compared_overlaid_and_exported(paper_model):
     100 N (-(W / A) cos phi) % to first order in that change (it is ~3e-4 of the amplitude, so the
     second-order term is below 1e-3 of it; tolerance 2 % for the wear's band average in the profile
     against the centre-line wear of the figure)."""
-    from corrcore_app.state import ExplorerState
     from corrcore_app.runner import RunCache
+    from corrcore_app.state import ExplorerState
     state = ExplorerState(wear_cache=RunCache()).initialise()
     state.choose_case("B-F: 0.11 m at 142 km/h")
     for pad in (350.0, 1000.0):

@@ -75,7 +75,7 @@ def _open(browser, url):
     page.wait_for_function(READY, timeout=120000)
     # attached is enough (its port is read from it); two software-rendered 3D views can keep a loaded
     # page's main thread from answering a visibility poll for a while
-    page.wait_for_selector("iframe.corrcore-viser", state="attached", timeout=60000)
+    page.wait_for_selector("iframe.corrcore-viser", state="attached", timeout=180000)
     return context, page
 
 
