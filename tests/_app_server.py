@@ -215,6 +215,9 @@ def click(page, selector: str, settle: float = 1.0) -> None:
     """Click the first element of ``selector`` after scrolling it into view and letting the page settle:
     plots laid out as they scroll in move the button under a click made in the same step."""
     element = page.locator(selector).first
+    # a 2-core machine's headless Chromium builds the page's lower cards 10 - 35 s after its first plots
+    # (measured): wait for the element first
+    element.wait_for(state="attached", timeout=120000)
     element.scroll_into_view_if_needed()
     time.sleep(settle)
     element.click()
