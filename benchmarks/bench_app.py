@@ -1,5 +1,5 @@
 """App figures: how fast refusals and stops are, start to first render, slider-to-redraw latency in
-the browser, a closed tab's wear run, Viser frame rate.
+the browser, a warm page load, a preset's first build, a closed tab's wear run, Viser frame rate.
 
 Refusals and stops (no browser; the tests check that they happen, these figures how soon): the
 slowest refusal of the hostile-input tables of tests/test_hostile_inputs.py (command line and API),
@@ -171,8 +171,11 @@ def run():
     reason = browser_missing_reason()
     if reason:
         raise RuntimeError(reason)
+    import tempfile
+
     from playwright.sync_api import sync_playwright
-    server = AppServer()
+    cache = tempfile.mkdtemp(prefix="corrcore-bench-cache-")     # empty: the presets' first builds are timed
+    server = AppServer(env={"CORRCORE_CACHE_DIR": cache})
     try:
         yield "app: server start (process to accepting requests)", time.perf_counter() - server.started, "s"
         with sync_playwright() as pw:
@@ -182,8 +185,10 @@ def run():
             page.goto(server.url)
             page.wait_for_function(READY, timeout=60000)
             page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
-            yield "app: page request to first render (plots drawn)", time.perf_counter() - t0, "s"
-            page.wait_for_selector("iframe.corrcore-viser")
+            yield ("app: first page request to first render, empty model cache (the paper wheelset built first)",
+                   time.perf_counter() - t0, "s")
+            # attached: a loaded headless Chromium builds the lower cards 10 - 35 s after the first plots
+            page.wait_for_selector("iframe.corrcore-viser", state="attached", timeout=180000)
             time.sleep(3.0)
             span, rec, worst = _latencies(page)
             yield "app: slider to redraw, Campbell speed line (3D playing, median)", span, "ms"
@@ -194,11 +199,38 @@ def run():
             span, rec, worst = _latencies(page)
             yield "app: slider to redraw, Campbell speed line (3D paused, median)", span, "ms"
             yield "app: slider to redraw, receptance (3D paused, median)", rec, "ms"
+            warm, built = _warm_page_and_first_build(browser, server.url)
+            yield "app: warm page load, request to first plot drawn (a second session)", warm, "s"
+            yield "app: thin disc first built (empty model cache), choice to its Campbell drawn", built, "s"
             browser.close()
     finally:
         server.stop()
     yield "app: tab closed to its wear tasks gone from the scheduler", _tab_closed(), "s"
     yield "viser: frames per second sustained, one client, pair of waves", _viser_fps(), "frames/s"
+
+
+JS_LABELS = "() => Bokeh.documents[0].get_model_by_name('campbell_lines').data.label.join('|')"
+
+
+def _warm_page_and_first_build(browser, url):
+    """(s from a second session's page request to its first plot drawn, s from choosing the thin disc,
+    not yet in the model cache, to its Campbell diagram drawn)."""
+    page = browser.new_page(viewport={"width": 1500, "height": 1300})
+    t0 = time.perf_counter()
+    page.goto(url)
+    page.wait_for_function(READY, timeout=120000)
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    warm = time.perf_counter() - t0
+    time.sleep(3.0)
+    before = page.evaluate(JS_LABELS)
+    t0 = time.perf_counter()
+    page.evaluate("() => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === 'Geometry');"
+                  " s.value = 'thin-disc'; }")
+    page.wait_for_function(f"() => ({JS_LABELS})() !== {before!r}", timeout=300000)
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    built = time.perf_counter() - t0
+    page.close()
+    return warm, built
 
 
 def _viser_fps(seconds: float = 4.0) -> float:

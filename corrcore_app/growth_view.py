@@ -1,10 +1,10 @@
 """The growth-rate map panel: a HoloViews heat map of the state's growth map, bound to the state.
 
-Layers (each a ``hv.DynamicMap`` on the state's parameters, so a moved operating point redraws only
-its marker): the map (``hv.Image`` of growth per passage in ``corrcore_app.growth.GROWTH_UNIT``,
+Layers (each a ``hv.DynamicMap`` on the state's parameters): the map (``hv.Image`` of growth per passage in ``corrcore_app.growth.GROWTH_UNIT``,
 diverging colours with 0 neutral, hover: growth, wear phase, excitation frequency), the Campbell
 branches that meet at the diagram's crossings (wavelength = V / f(V), their meeting points marked
-and named), and the operating point. A click on the map sets the speed and wavelength
+and named); the operating point is a Bokeh glyph added by a hook, its source moved with the speed and
+wavelength (no HoloViews redraw at a slider step). A click on the map sets the speed and wavelength
 (:meth:`corrcore_app.state.ExplorerState.set_operating_point`). The state computes; this only draws.
 """
 
@@ -13,6 +13,7 @@ from __future__ import annotations
 import holoviews as hv
 import numpy as np
 import panel as pn
+from bokeh.models import ColumnDataSource
 from holoviews import streams
 
 from corrcore_app import growth as G
@@ -60,11 +61,6 @@ def _branches(campbell):
     return paths * points * labels
 
 
-def _operating_point(speed_kmh, wavelength_cm):
-    return hv.Points([(speed_kmh, wavelength_cm)], kdims=[SPEED, WAVELENGTH]).opts(
-        marker="circle", size=13, fill_alpha=0, line_color="lime", line_width=3)
-
-
 class GrowthMapView:
     """The map of ``state.growth`` with the crossings of ``state.campbell`` and the operating point."""
 
@@ -75,14 +71,29 @@ class GrowthMapView:
         self._schedule = schedule or (lambda callback: callback())
         image = hv.DynamicMap(_image, streams=[streams.Params(state.growth, ["result"])])
         branches = hv.DynamicMap(_branches, streams=[streams.Params(state, ["campbell"])])
-        point = hv.DynamicMap(_operating_point, streams=[streams.Params(state, ["speed_kmh", "wavelength_cm"])])
+        # the operating point is a Bokeh glyph of its own, moved by replacing its source's data: a HoloViews
+        # stream on the speed re-rendered the whole overlay on the server's event loop at every slider step
+        # (measured: 2 s before a moved slider's receptance reached the page)
+        self.point = ColumnDataSource(dict(x=[state.speed_kmh], y=[state.wavelength_cm]),
+                                      name="growth_operating_point")
+        state.param.watch(self._move_point, ["speed_kmh", "wavelength_cm"])
         self.tap = streams.Tap(source=image, x=None, y=None)
         self.tap.add_subscriber(self._on_tap)
-        self.overlay = (image * branches * point).opts(
+        self.overlay = (image * branches).opts(
             hv.opts.Overlay(legend_position="right", responsive=True, height=HEIGHT, xlim=BOUNDS[0::2],
-                            ylim=BOUNDS[1::2]))
+                            ylim=BOUNDS[1::2], hooks=[self._draw_point]))
         self.pane = pn.pane.HoloViews(self.overlay, sizing_mode="stretch_width", height=HEIGHT,
                                       css_classes=["corrcore-growth-map"], linked_axes=False)
+
+    def _draw_point(self, plot, element) -> None:
+        """HoloViews hook: the operating point's glyph on the map's figure (once per figure)."""
+        figure = plot.state
+        if not any(getattr(r, "data_source", None) is self.point for r in figure.renderers):
+            figure.scatter("x", "y", source=self.point, marker="circle", size=13, fill_alpha=0, line_color="lime",
+                           line_width=3)
+
+    def _move_point(self, *events) -> None:
+        self.point.data = dict(x=[self.state.speed_kmh], y=[self.state.wavelength_cm])
 
     def _on_tap(self, x=None, y=None) -> None:
         if x is not None and y is not None:

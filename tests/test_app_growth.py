@@ -93,3 +93,16 @@ def test_summary_says_whether_it_grows(state):
     state.param.update(speed_kmh=142.0, wavelength_cm=11.0)
     text = G.growth_summary(state.growth.result, state.growth.here, 142.0, 11.0)
     assert "**grows**" in text and "nm/um per 1000 passages" in text
+
+
+def test_the_operating_point_is_moved_without_a_holoviews_redraw():
+    """The map's operating point is a Bokeh source of its own that follows the speed and wavelength
+    (a HoloViews stream on the speed re-rendered the whole overlay at every slider step)."""
+    from corrcore_app.growth_view import GrowthMapView
+    state = ExplorerState()                       # not started: nothing computes
+    view = GrowthMapView(state)
+    state.param.update(speed_kmh=150.0, wavelength_cm=15.6)
+    assert view.point.data == {"x": [150.0], "y": [15.6]}
+    streams = [s for dmap in view.overlay.traverse(lambda x: x) for s in getattr(dmap, "streams", [])]
+    assert not any("speed_kmh" in getattr(s, "parameters", []) or "speed_kmh" in getattr(s, "contents", {})
+                   for s in streams)
