@@ -5,7 +5,8 @@ mode, 357 Hz, already bends the webs more than the axle); n = 0 torsion modes ar
 n = 0 axisymmetric modes are umbrella modes when most of their strain energy is in the wheels
 (elements outside the largest radius of the rectangles that touch the axis: hubs, webs, rims) and
 axial extension otherwise; n >= 2 modes are wheel modes with n nodal diameters. Symmetric / antisymmetric
-refers to the mirror plane y = 0 (between the wheels).
+refers to the mirror plane y = 0 (between the wheels). A generic solid's modes take the same form:
+"first torsional", "first axisymmetric" (n = 0), "first mode, two nodal diameters" (n >= 1).
 """
 
 from __future__ import annotations
@@ -78,7 +79,7 @@ def name_modes(fe, harmonics: list[HarmonicModes]) -> list[tuple[str, ...]]:
                 names.append(_rigid_name(n, hm.family, k, wheelset))
                 continue
             if not wheelset:
-                names.append(next_name(f"{hm.family if n == 0 else f'n={n}'} mode"))
+                names.append(next_name(_solid_category(n, hm.family)))
                 continue
             in_wheels = frac[k] > 0.5
             if n == 0 and hm.family == "torsion":
@@ -93,6 +94,14 @@ def name_modes(fe, harmonics: list[HarmonicModes]) -> list[tuple[str, ...]]:
                 names.append(next_name(f"wheel mode, {nd}{side}"))
         out.append(tuple(names))
     return out
+
+
+def _solid_category(n: int, family: str) -> str:
+    """A generic solid's mode category, in the wheelset's style ("first torsional", "second axisymmetric",
+    "first mode, two nodal diameters")."""
+    if n == 0:
+        return "torsional" if family == "torsion" else "axisymmetric"
+    return f"mode, {_count_word(n)} nodal diameter{'s' if n > 1 else ''}"
 
 
 def _rigid_name(n: int, family: str, k: int, wheelset: bool) -> str:
