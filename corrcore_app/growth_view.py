@@ -1,10 +1,11 @@
 """The growth-rate map panel: a HoloViews heat map of the state's growth map, bound to the state.
 
-Layers (each a ``hv.DynamicMap`` on the state's parameters): the map (``hv.Image`` of growth per passage in ``corrcore_app.growth.GROWTH_UNIT``,
-diverging colours with 0 neutral, hover: growth, wear phase, excitation frequency), the Campbell
-branches that meet at the diagram's crossings (wavelength = V / f(V), their meeting points marked
-and named); the operating point is a Bokeh glyph added by a hook, its source moved with the speed and
-wavelength (no HoloViews redraw at a slider step). A click on the map sets the speed and wavelength
+Layers (each a ``hv.DynamicMap`` on the state's parameters): the map (``hv.Image`` of growth per
+passage in ``corrcore_app.growth.GROWTH_UNIT``, diverging colours with 0 neutral, hover: growth, wear
+phase, excitation frequency) and the Campbell branches that meet at the diagram's crossings
+(wavelength = V / f(V), their meeting points marked and named). The operating point is a Bokeh glyph
+added by a hook, its source moved with the speed and wavelength (no HoloViews redraw at a slider
+step). A click on the map sets the speed and wavelength
 (:meth:`corrcore_app.state.ExplorerState.set_operating_point`). The state computes; this only draws.
 """
 
