@@ -26,23 +26,26 @@ EMPTY = dict(xs=[], ys=[], label=[], color=[], alpha=[])
 class ComparePlots:
     """Profile change, vertical force and track receptance of the shown runs, overlaid."""
 
-    def __init__(self, height: int = 300):
+    def __init__(self, height: int = 420):
         self.sources = {name: ColumnDataSource(dict(EMPTY), name=f"compare_{name}")
                         for name in ("profile", "vertical", "track")}
-        specs = {"profile": ("Railhead profile change after the run (nm; negative = worn)", "x along the rail (m)",
-                             "nm", "linear"),
-                 "vertical": ("Vertical contact force over two sleeper bays (kN)", "contact position x (m)", "kN",
+        specs = {"profile": ("Profile change after the run (nm)", "x along the rail (m)", "nm (negative: worn)",
+                             "linear"),
+                 "vertical": ("Vertical contact force (kN)", "contact position x (m), two sleeper bays", "kN",
                               "linear"),
                  "track": ("Midspan track receptance (m/N)", "frequency (Hz)", "|H| (m/N)", "log")}
         self.figures = {}
         for name, (title, x_label, y_label, axis) in specs.items():
+            x_range = {} if name == "track" else {"x_range": (0.0, 1.2)}     # two bays (set by show())
             fig = figure(height=height, sizing_mode="stretch_width", tools=TOOLS, title=title, x_axis_label=x_label,
-                         y_axis_label=y_label, x_axis_type=axis, y_axis_type=axis, name=f"compare_{name}_figure")
+                         y_axis_label=y_label, x_axis_type=axis, y_axis_type=axis, name=f"compare_{name}_figure",
+                         **x_range)
             r = fig.multi_line("xs", "ys", source=self.sources[name], line_color="color", line_alpha="alpha",
                                line_width=2, legend_field="label")
             fig.add_tools(HoverTool(renderers=[r], tooltips=[("", "@label")]))
-            fig.legend.label_text_font_size = "10px"
-            fig.legend.location = "top_right" if name != "track" else "bottom_left"
+            legend = fig.legend[0]
+            legend.label_text_font_size = "10px"
+            fig.add_layout(legend, "below")                      # outside the data
             self.figures[name] = fig
 
     def show(self, run_list) -> None:
@@ -91,8 +94,9 @@ def table_html(run_list) -> str:
                   'margin-right:4px;vertical-align:middle"></span>')
         cells = [f"<td>{swatch}{html.escape(row[0])}</td>"] + [f"<td>{html.escape(v)}</td>" for v in row[1:]]
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return ('<table class="corrcore-runs-table" style="font-size:12px;border-collapse:collapse">'
-            f"<thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+    return ('<div style="overflow-x:auto;max-width:100%"><table class="corrcore-runs-table" '
+            'style="font-size:12px;border-collapse:collapse">'
+            f"<thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table></div>"
             "<style>.corrcore-runs-table td,.corrcore-runs-table th{padding:2px 8px;border-bottom:1px solid #ddd;"
             "text-align:left}</style>")
 
@@ -104,7 +108,7 @@ def runs_card(run_list, plots: ComparePlots, buttons=()):
         return table_html(run_list)
 
     def options(runs):
-        return {r.label: r.number for r in runs}
+        return {run_list.legend(r): r.number for r in runs}
     choice = pn.widgets.CheckBoxGroup(options=options(run_list.runs), value=list(run_list.shown), inline=True,
                                       css_classes=["corrcore-runs-shown"])
 
@@ -122,7 +126,7 @@ def runs_card(run_list, plots: ComparePlots, buttons=()):
                          "1000 MN/m) overlay here.", alert_type="light", css_classes=["corrcore-hint"],
                          visible=run_list.param.runs.rx.not_(), sizing_mode="stretch_width")
     shown = pn.Column(pn.pane.HTML(pn.bind(table, run_list.param.runs), sizing_mode="stretch_width",
-                                   css_classes=["corrcore-runs-table-pane"]),
+                                   styles={"overflow-x": "auto"}, css_classes=["corrcore-runs-table-pane"]),
                       pn.Row(choice, clear, *buttons),
                       pn.Row(*[pn.pane.Bokeh(f, sizing_mode="stretch_width") for f in plots.figures.values()],
                              sizing_mode="stretch_width"),

@@ -33,8 +33,8 @@ TRACK_LABELS = {"pad_stiffness_MN_m": "railpad stiffness (MN/m)", "pad_damping_k
                 "ballast_stiffness_MN_m": "ballast stiffness (MN/m)",
                 "ballast_damping_kNs_m": "ballast damping (kN s/m)", "sleeper_spacing_m": "sleeper spacing (m)",
                 "sleeper_mass_kg": "sleeper mass (kg)"}
-ALWAYS = ("kind", "speed (km/h)", "wavelength (cm)")
-"""Table columns shown even when every run has the same value."""
+ALWAYS = ("kind", "speed (km/h)", "wavelength (cm)", "study")
+"""Table columns shown (when a run has them) even when every run has the same value."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -151,16 +151,19 @@ class RunList(param.Parameterized):
         return [r for r in self.runs if r.number in self.shown and (kind is None or r.kind == kind)]
 
     def differing(self) -> list[str]:
-        """The input labels whose value differs between the kept runs (a what-if's variables)."""
+        """The input labels whose value differs between the kept runs that have it (a what-if's
+        variables: a study has no speed, so it does not make the wear runs' speed differ)."""
         inputs = list(dict.fromkeys(label for r in self.runs for label in r.inputs))
-        return [c for c in inputs if len({_text(r.inputs.get(c, "")) for r in self.runs}) > 1]
+        values = {c: {_text(r.inputs[c]) for r in self.runs if c in r.inputs and _text(r.inputs[c])} for c in inputs}
+        return [c for c in inputs if len(values[c]) > 1]       # among the runs that have the input
 
     def legend(self, record: RunRecord) -> str:
         """The legend label of ``record``: its number and its values of the differing inputs (at most
-        three), so "#1 railpad stiffness (MN/m) 350" against "#2 ... 1000"; its label when none differ."""
+        three), so "#1 railpad stiffness (MN/m) 350" against "#2 ... 1000"; its label when none differ
+        and for a study (which varies its parameter itself)."""
         varied = [c for c in self.differing() if c not in ("kind", "study") and c in record.inputs
                   and _text(record.inputs[c])][:3]
-        if not varied:
+        if not varied or record.kind == "study":
             return record.label
         return f"#{record.number} " + ", ".join(f"{c} {_text(record.inputs[c])}" for c in varied)
 
