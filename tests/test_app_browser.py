@@ -164,9 +164,11 @@ def test_short_wear_run_shows_progress_and_a_result(browser_page):
     n_profiles = js(page, "() => Bokeh.documents[0].get_model_by_name('wear_profiles').data.xs.length")
     assert n_profiles == 2
     assert js(page, "() => Bokeh.documents[0].get_model_by_name('wear_forces_rigid').data.x.length") > 0
-    # the finished run joins the run list: a row of the table, its profile overlaid in its colour
+    # the finished run joins the run list (after the study of an earlier test, if it ran): a row of the
+    # table, its profile overlaid in its colour
     page.locator(".corrcore-runs-table tbody tr").first.wait_for(timeout=60000)
-    assert page.locator(".corrcore-runs-table tbody tr").count() == 1
+    rows = page.locator(".corrcore-runs-table tbody tr").all_inner_texts()
+    assert sum("wear" in row for row in rows) == 1
     assert js(page, "() => Bokeh.documents[0].get_model_by_name('compare_profile').data.xs.length") == 1
     page.screenshot(path=str(ARTIFACTS / "app-wear.png"), full_page=True)
     print(f"slider during the wear run: receptance {t_receptance:.0f} ms")

@@ -148,7 +148,7 @@ def test_model_kind_and_stiffening_switch(state):
 
 def test_geometry_choice_and_upload(state):
     state.geometry = "thin-disc"
-    assert state.error == "" and any("n=2" in lb for lb in state.branch_labels)
+    assert state.error == "" and any("two nodal diameters" in lb for lb in state.branch_labels)
     state.upload(json.dumps({"rectangles": []}).encode())
     assert "rectangles" in state.error and state.geometry == "thin-disc"
     shaft = {"material": {"youngs_modulus": 2.1e11, "poisson_ratio": 0.3, "density": 7850},
