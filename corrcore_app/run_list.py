@@ -78,7 +78,8 @@ def wear_record(number: int, inputs, pieces: list, geometry: str, model_kind: st
         return None
     last, passage, forces = profiles[-1], got["passage"], got["forces"]
     growth = last["growth"]
-    rate = -(passage["wear_1x_m"] / inputs.amplitude_m) * np.cos(np.radians(passage["wear_1x_phase_deg"]))
+    rate = (-(passage["wear_1x_m"] / inputs.amplitude_m) * np.cos(np.radians(passage["wear_1x_phase_deg"]))
+            if inputs.amplitude_m > 0 else float("nan"))           # no roughness: no growth rate
     table = {"kind": "wear", "speed (km/h)": round(inputs.speed_m_s * 3.6, 3),
              "wavelength (cm)": round(inputs.wavelength_m * 100, 4),
              "amplitude (um)": round(inputs.amplitude_m * 1e6, 4),

@@ -54,6 +54,9 @@ def test_a_finished_wear_run_is_a_record_with_its_inputs_and_figures():
     assert growth == pytest.approx(0.1, rel=1e-12)
     assert record.figures["roughness change (%)"] == 3.0 and record.figures["mean wear per passage (nm)"] == 0.2
     assert np.allclose(record.curves["profile"]["change"], -2e-9)           # the last simulation's profile
+    smooth = dataclasses.replace(inputs, amplitude_m=0.0)             # no roughness: no rate, shown blank
+    assert np.isnan(next(v for k, v in wear_record(1, smooth, _pieces(smooth), "paper", "rotating flexible")
+                         .figures.items() if k.startswith("first-passage growth")))
     # a run that did not finish (one of two simulations) is no record
     assert wear_record(2, inputs, _pieces(inputs, profiles=1), "paper", "rotating flexible") is None
 
