@@ -171,6 +171,7 @@ def run():
     reason = browser_missing_reason()
     if reason:
         raise RuntimeError(reason)
+    import shutil
     import tempfile
 
     from playwright.sync_api import sync_playwright
@@ -183,7 +184,7 @@ def run():
             page = browser.new_page(viewport={"width": 1500, "height": 1300})
             t0 = time.perf_counter()
             page.goto(server.url)
-            page.wait_for_function(READY, timeout=60000)
+            page.wait_for_function(READY, timeout=300000)
             page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
             yield ("app: first page request to first render, empty model cache (the paper wheelset built first)",
                    time.perf_counter() - t0, "s")
@@ -205,6 +206,7 @@ def run():
             browser.close()
     finally:
         server.stop()
+        shutil.rmtree(cache, ignore_errors=True)
     yield "app: tab closed to its wear tasks gone from the scheduler", _tab_closed(), "s"
     yield "viser: frames per second sustained, one client, pair of waves", _viser_fps(), "frames/s"
 
