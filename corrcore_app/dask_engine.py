@@ -35,10 +35,8 @@ SCHEDULER_VARIABLE = "CORRCORE_DASK_SCHEDULER"
 WORKERS_VARIABLE = "CORRCORE_APP_WORKERS"
 MAX_DEFAULT_WORKERS = 4
 """Local workers by default: one per core, at most this many (each holds about 0.3 GB: docs/limits.md)."""
-RESTART_SECONDS = 30.0
-"""How long the scheduler waits for a cancelled task's worker to be ended by its nanny and to come back
-(s; in the background). The nanny ends the process within its own 2 s; a shorter wait than that,
-measured on a loaded machine, made the scheduler force-close the worker while the nanny restarted it."""
+RESTART_SECONDS = 2.0
+"""How long a cancelled task's worker is given to close before its nanny ends the process (s)."""
 POLL_SECONDS = 0.1
 """How often a waiting run checks its cancel flag (s): the cancel latency seen by a session."""
 
