@@ -147,8 +147,7 @@ def runs_csv(state) -> str:
     """The run list's table (corrcore_app.run_list.RunList.table): one row per kept run, every input
     and growth figure of any run as a column (the units are in the column names)."""
     runs = _need(state.runs.runs, "finished run")
-    inputs = list(dict.fromkeys(c for r in runs for c in r.inputs))
-    figures = list(dict.fromkeys(c for r in runs for c in r.figures))
+    inputs, figures = state.runs.labels()
     rows = ([r.number, r.colour, *(r.inputs.get(c, "") for c in inputs), *(r.figures.get(c, "") for c in figures)]
             for r in runs)
     return _csv(["run", "colour", *inputs, *figures], rows)

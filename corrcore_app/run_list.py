@@ -29,10 +29,9 @@ PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e
            "#bcbd22", "#17becf")
 """Run colours (Category10), by run number."""
 
-TRACK_LABELS = {"pad_stiffness_MN_m": "railpad stiffness (MN/m)", "pad_damping_kNs_m": "railpad damping (kN s/m)",
-                "ballast_stiffness_MN_m": "ballast stiffness (MN/m)",
-                "ballast_damping_kNs_m": "ballast damping (kN s/m)", "sleeper_spacing_m": "sleeper spacing (m)",
-                "sleeper_mass_kg": "sleeper mass (kg)"}
+TRACK_LABELS = {**{field: label for label, field in C.TRACK_STUDY_PARAMETERS.items()},
+                "sleeper_spacing_m": "sleeper spacing (m)"}
+"""The run list's name of each track input (the study's names, and the spacing)."""
 ALWAYS = ("kind", "speed (km/h)", "wavelength (cm)", "study")
 """Table columns shown (when a run has them) even when every run has the same value."""
 
@@ -70,10 +69,8 @@ def wear_record(number: int, inputs, pieces: list, geometry: str, model_kind: st
     (corrcore_app.wear module docstring); None if the run did not finish (fewer profiles than simulations).
     ``geometry`` and ``model_kind``: the page's names of the wheelset; ``track_curves``: the infinite
     track's receptance of this run's track, if on hand."""
-    got = {}
+    got = dict(pieces)                       # the last piece of each kind
     profiles = [data for kind, data in pieces if kind == "profile"]
-    for kind, data in pieces:
-        got[kind] = data
     if len(profiles) < inputs.simulations or "passage" not in got or "forces" not in got:
         return None
     last, passage, forces = profiles[-1], got["passage"], got["forces"]
@@ -151,10 +148,15 @@ class RunList(param.Parameterized):
     def shown_runs(self, kind: str | None = None) -> list[RunRecord]:
         return [r for r in self.runs if r.number in self.shown and (kind is None or r.kind == kind)]
 
+    def labels(self) -> tuple[list[str], list[str]]:
+        """(input labels, figure labels) of every kept run, in order of first appearance."""
+        return (list(dict.fromkeys(c for r in self.runs for c in r.inputs)),
+                list(dict.fromkeys(c for r in self.runs for c in r.figures)))
+
     def differing(self) -> list[str]:
         """The input labels whose value differs between the kept runs that have it (a what-if's
         variables: a study has no speed, so it does not make the wear runs' speed differ)."""
-        inputs = list(dict.fromkeys(label for r in self.runs for label in r.inputs))
+        inputs = self.labels()[0]
         values = {c: {_text(r.inputs[c]) for r in self.runs if c in r.inputs and _text(r.inputs[c])} for c in inputs}
         return [c for c in inputs if len(values[c]) > 1]       # among the runs that have the input
 
@@ -171,10 +173,9 @@ class RunList(param.Parameterized):
     def table(self) -> tuple[list[str], list[list]]:
         """(columns, rows) of the kept runs: number, the inputs that differ between runs (and ALWAYS),
         then the figures; a run without a column's value has ''."""
-        inputs = list(dict.fromkeys(label for r in self.runs for label in r.inputs))
+        inputs, figures = self.labels()
         varied = set(self.differing())
         differ = [c for c in inputs if c in ALWAYS or c in varied]
-        figures = list(dict.fromkeys(label for r in self.runs for label in r.figures))
         columns = ["run", *differ, *figures]
         rows = [[f"#{r.number}", *(_text(r.inputs.get(c, "")) for c in differ),
                  *(_text(r.figures.get(c, "")) for c in figures)] for r in self.runs]
