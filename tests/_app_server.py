@@ -163,6 +163,23 @@ def wear_tasks() -> list:
     return [k for keys in dask_engine.client().processing().values() for k in keys if "wear-" in str(k)]
 
 
+JS_STATUS = """() => [...Bokeh.documents[0].all_models].filter(m => m.css_classes &&
+    m.css_classes.some(c => c.startsWith('corrcore-') && c.includes('status'))).map(m => m.object || m.text || '')"""
+
+
+def wait_for(page, expression: str, timeout_ms: int, server: AppServer | None = None) -> None:
+    """``page.wait_for_function(expression)``; on a timeout, an AssertionError that says what the page's
+    status lines and the server's last output lines were (what a CI log needs to tell a stuck run)."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+    try:
+        page.wait_for_function(expression, timeout=timeout_ms)
+    except PlaywrightTimeout:
+        status = page.evaluate(JS_STATUS)
+        tail = "\n".join(server.output[-40:]) if server is not None else ""
+        raise AssertionError(f"waited {timeout_ms / 1000:g} s for {expression}\nstatus lines: {status}\n"
+                             f"server output, last lines:\n{tail}") from None
+
+
 def set_widget(page, title, value) -> None:
     """Set the value of the page's widget titled ``title`` (and value_throttled, as a drag's end)."""
     page.evaluate(JS_SET, [title, value])

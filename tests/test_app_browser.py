@@ -12,7 +12,16 @@ import re
 import time
 
 import pytest
-from _app_server import ARTIFACTS, JS_SET_AND_TIME, AppServer, click, launch_browser, require_browser, viser_port_of
+from _app_server import (
+    ARTIFACTS,
+    JS_SET_AND_TIME,
+    AppServer,
+    click,
+    launch_browser,
+    require_browser,
+    viser_port_of,
+    wait_for,
+)
 
 pytestmark = pytest.mark.browser
 
@@ -129,12 +138,10 @@ def test_background_run_shows_progress_and_a_result(browser_page):
     click(page, ".corrcore-run button")
     page.locator("progress.corrcore-progress").wait_for(state="visible", timeout=120000)
     # the plot grows while it runs and the page stays responsive
-    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('study_lines').data.xs.length >= 1",
-                           timeout=240000)
+    wait_for(page, "() => Bokeh.documents[0].get_model_by_name('study_lines').data.xs.length >= 1", 240000, server)
     t_span, t_receptance = js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 90])
     assert t_receptance is not None
-    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('study_lines').data.xs.length === 7",
-                           timeout=240000)
+    wait_for(page, "() => Bokeh.documents[0].get_model_by_name('study_lines').data.xs.length === 7", 240000, server)
     page.get_by_text("Done: 7 track models").wait_for(timeout=120000)
     page.screenshot(path=str(ARTIFACTS / "app-study.png"), full_page=True)
     print(f"slider during the run: receptance {t_receptance:.0f} ms")

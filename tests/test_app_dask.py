@@ -112,6 +112,7 @@ def _busy_workers(client) -> int:
 
 
 def test_a_cancelled_wear_run_frees_its_workers(client):
+    client.wait_for_workers(2, timeout=120)     # an earlier cancel may still be restarting a worker
     run, second = WearRun(Engine(), RunCache()), WearRun(Engine(), RunCache())
     inputs = wear_inputs(simulations=200, damping_ratio=0.001)
     inputs2 = dataclasses.replace(inputs, speed_m_s=140 / 3.6)     # a second run: one worker each
@@ -147,6 +148,7 @@ def test_a_cancelled_wear_run_frees_its_workers(client):
 
 def test_closing_the_run_cancels_its_futures(client):
     """What a closed tab does (ExplorerState.close calls the runs' close)."""
+    client.wait_for_workers(2, timeout=120)     # the cancel above may still be restarting a worker
     run = WearRun(Engine(), RunCache())
 
     async def scenario():

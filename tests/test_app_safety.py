@@ -110,13 +110,16 @@ def test_a_build_over_the_time_limit_is_stopped(state, monkeypatch, client):
 def test_a_build_over_the_memory_limit_is_stopped(state, monkeypatch, client):
     """A soft RLIMIT_AS on the worker while it builds: the allocation fails there (MemoryError), the
     worker lives on (and builds the next model), the server is untouched."""
+    from corrcore_app import dask_engine
     monkeypatch.setenv("CORRCORE_APP_BUILD_MEMORY_MB", "100")
     before = _shown(state)
+    # an earlier test's cancel may still be restarting a worker: start from the full set
+    client.wait_for_workers(dask_engine.worker_count(), timeout=120)
     workers = set(client.scheduler_info()["workers"])
     state.upload(shaft(0.5, 0.81))        # about 1000 elements: like the paper wheelset, 0.3 GB resident
     assert "memory limit (CORRCORE_APP_BUILD_MEMORY_MB) of 0.0977 GiB" in state.error
     assert state.geometry == "paper" and _shown(state) == before
-    assert set(client.scheduler_info()["workers"]) == workers           # no worker was lost
+    assert workers <= set(client.scheduler_info()["workers"])           # no worker was lost
     monkeypatch.delenv("CORRCORE_APP_BUILD_MEMORY_MB")
     state.upload(shaft(0.063))
     assert state.error == "" and state.geometry == "uploaded"
