@@ -15,7 +15,7 @@ session's task runs nothing else. Progress of a long task comes back through a `
 (:func:`corrcore_app.wear.wear_steps`), and cancel is cooperative where the core offers it (the
 evolution's ``cancel`` event, a ``distributed.Event``). A cancelled task cannot be interrupted inside a
 numba kernel, so :func:`cancel` also restarts the workers that were running it (their nanny ends the
-process and starts a fresh one, :data:`RESTART_SECONDS`): a cancelled run frees its workers.
+process and starts a fresh one, within :data:`RESTART_SECONDS`): a cancelled run frees its workers.
 
 :func:`shutdown` closes the client and the local cluster (at server exit: app/server_lifecycle.py).
 Nothing here computes; no Panel import. Limits: docs/limits.md, "The app".
@@ -35,8 +35,12 @@ SCHEDULER_VARIABLE = "CORRCORE_DASK_SCHEDULER"
 WORKERS_VARIABLE = "CORRCORE_APP_WORKERS"
 MAX_DEFAULT_WORKERS = 4
 """Local workers by default: one per core, at most this many (each holds about 0.3 GB: docs/limits.md)."""
-RESTART_SECONDS = 2.0
-"""How long a cancelled task's worker is given to close before its nanny ends the process (s)."""
+RESTART_SECONDS = 30.0
+"""The scheduler's patience with a cancelled task's worker (s): its nanny stops the process (at most 4 s
+of grace, then a kill and a join of up to 5 s, distributed's ``Nanny.kill``) and starts a fresh one.
+Past this, ``restart_workers`` removes the worker for good, so it must exceed the nanny's kill plus a
+worker's start on a loaded machine: at 2 s, CI runs lost a worker for the rest of the run. The worker
+is freed as soon as its process ends, not after this time."""
 POLL_SECONDS = 0.1
 """How often a waiting run checks its cancel flag (s): the cancel latency seen by a session."""
 
@@ -121,7 +125,7 @@ def on_worker() -> bool:
 
 def cancel(futures, c=None) -> None:
     """Cancel ``futures`` and free the workers running them (module docstring); returns at once, the
-    workers restart in the background (about RESTART_SECONDS plus a worker's start-up)."""
+    workers restart in the background (a few seconds: the nanny's kill plus a worker's start)."""
     futures = [f for f in futures if f is not None]
     if not futures:
         return
@@ -142,26 +146,34 @@ def _restart(c, workers) -> None:
     try:
         c.restart_workers(workers, timeout=RESTART_SECONDS, raise_for_error=False)
     except Exception:               # a worker without a nanny, or the client closed meanwhile
+        if c.status in ("closing", "closed"):
+            return                  # the server is stopping: nothing is left to free
         log.warning("could not restart the Dask workers %s after a cancel", workers, exc_info=True)
 
 
 def result(future, cancelled=lambda: False, timeout: float | None = None):
-    """The result of ``future``, waiting in steps of POLL_SECONDS; None if ``cancelled()`` turned True
+    """The result of ``future``, checking ``cancelled()`` every POLL_SECONDS; None if it turned True
     (the future is then cancelled with :func:`cancel`). ``timeout`` (s): TimeoutError after it (the
-    future cancelled too). The task's exception is raised as it is."""
-    from distributed import TimeoutError as DaskTimeout
+    future cancelled too). The task's exception is raised as it is; a task the scheduler cancelled
+    raises RuntimeError.
+
+    The wait is on the future's done callback, never ``future.result(timeout=...)``: that call races
+    its own timeout inside distributed (an asyncio CancelledError escapes ``distributed.utils.sync`` as
+    "UnboundLocalError: ... 'result'", dask/distributed issue 8514), and a run polling it 10 times a
+    second failed that way in 2 of 4 first track studies of a served app (measured)."""
+    done = threading.Event()
+    future.add_done_callback(lambda _future: done.set())
     deadline = None if timeout is None else time.monotonic() + timeout
-    while True:
+    while not done.wait(POLL_SECONDS):
         if cancelled():
             cancel([future])
             return None
         if deadline is not None and time.monotonic() > deadline:
             cancel([future])
             raise TimeoutError(f"the task took longer than {timeout:g} s")
-        try:
-            return future.result(timeout=POLL_SECONDS)
-        except (DaskTimeout, TimeoutError):
-            continue
+    if future.status == "cancelled":            # asyncio's CancelledError would escape as above
+        raise RuntimeError(f"the Dask scheduler cancelled the task {future.key}")
+    return future.result()
 
 
 def in_order(futures, cancelled=lambda: False):

@@ -63,6 +63,11 @@ def test_the_client_is_local_on_loopback(client):
     assert client.scheduler.address.startswith("tcp://127.0.0.1:")
     assert len(info["workers"]) == 2 and all(a.startswith("tcp://127.0.0.1:") for a in info["workers"])
     assert all(w["nthreads"] == 1 for w in info["workers"].values())
+    # a worker restarted after a cancel keeps its nanny however long the restart takes on a loaded
+    # machine (at dask's 15 s default, a slow restart lost the worker for good: corrcore.sweeps.engine)
+    import dask
+    from dask.utils import parse_timedelta
+    assert parse_timedelta(dask.config.get("distributed.deploy.lost-worker-timeout")) >= 300
     assert E.client() is client                                   # one per process
     t0 = time.perf_counter()
     for _ in range(20):

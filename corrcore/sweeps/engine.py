@@ -37,10 +37,22 @@ def check_scheduler_address(address: str) -> str:
     return str(address)
 
 
+LOST_WORKER_TIMEOUT = "10 minutes"
+"""How long a local cluster waits for a worker that left to come back before it drops the worker's
+nanny for good (distributed's ``deploy.lost-worker-timeout``, 15 s by default). A nanny restarting a
+worker (after the app cancels a task, or after a crash) can take longer than 15 s on a loaded 2-core
+machine; the cluster then closed that nanny and ran on one worker for the rest of its life (seen in
+2 of 6 runs of the app's cancel and safety tests)."""
+
+
 def local_cluster(workers: int | None = None):
     """A distributed.LocalCluster on loopback: ``workers`` processes (default: one per core) of one
-    thread each; scheduler, workers and dashboard listen on 127.0.0.1 only."""
+    thread each; scheduler, workers and dashboard listen on 127.0.0.1 only. Sets dask's
+    ``distributed.deploy.lost-worker-timeout`` to LOST_WORKER_TIMEOUT for this process (it is read when
+    a worker leaves, so it cannot be scoped to the call)."""
+    import dask
     from distributed import LocalCluster
+    dask.config.set({"distributed.deploy.lost-worker-timeout": LOST_WORKER_TIMEOUT})
     n = (os.cpu_count() or 1) if workers is None else check_integer("--workers", workers, 1, MAX_LOCAL_WORKERS)
     with _workers_ignore_ctrl_c():
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
