@@ -27,7 +27,7 @@ import param
 from corrcore_app import compute as C
 from corrcore_app.compare_view import ComparePlots
 from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
-from corrcore_app.layout import downloads, main_area, run_list_card, runs_panel, sidebar
+from corrcore_app.layout import downloads, main_area, readout_box, run_list_card, runs_panel, sidebar
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
 from corrcore_app.state import ExplorerState
 from corrcore_app.status import LANES, slow_computing, status_markdown
@@ -211,10 +211,10 @@ class CorrugationExplorer(pn.viewable.Viewer):
                              f'style="width:100%;height:440px;border:0" class="corrcore-viser"></iframe>',
                              sizing_mode="stretch_width", height=450)
         caption = pn.pane.Markdown(pn.bind(scene_caption, self.state.param.scene),
-                                   css_classes=["corrcore-scene-caption"], sizing_mode="stretch_width")
+                                   css_classes=["corrcore-scene-caption"], **readout_box(130))
         split = pn.pane.Markdown(pn.bind(self._split_text, self.state.param.mode, self.state.param.speed_kmh,
                                          self.state.param.campbell), css_classes=["corrcore-split"],
-                                 sizing_mode="stretch_width")
+                                 **readout_box(100))
         controls = pn.Param(self.state.param, parameters=["mode", "both_waves", "amplitude_percent", "playing",
                                                           "color_by_displacement"], show_name=False,
                             sizing_mode="stretch_width")

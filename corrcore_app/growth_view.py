@@ -18,8 +18,14 @@ from bokeh.models import ColumnDataSource
 from holoviews import streams
 
 from corrcore_app import growth as G
+from corrcore_app.layout import readout_box
 
 hv.extension("bokeh", logo=False)
+# Canvas, not HoloViews' default WebGL: every repaint of a WebGL plot copies its canvas into the page
+# (Bokeh's blit_webgl, a drawImage); without a GPU (headless Chromium, software GL) that held the page's
+# main thread 3 - 5 s at each slider step (measured in a CPU profile of the page), and the app's
+# plots are small enough for canvas. It holds for every HoloViews plot of the app (the sweep panel too).
+hv.renderer("bokeh").webgl = False
 
 SPEED = hv.Dimension("speed_kmh", label="Speed V", unit="km/h")
 WAVELENGTH = hv.Dimension("wavelength_cm", label="Roughness wavelength", unit="cm")
@@ -106,7 +112,7 @@ class GrowthMapView:
                                     and here.get("wavelength_cm") == wavelength else None, speed, wavelength)
         return pn.pane.Markdown(pn.bind(text, self.state.growth.param.result, self.state.growth.param.here,
                                         self.state.param.speed_kmh, self.state.param.wavelength_cm),
-                                css_classes=["corrcore-growth-summary"], sizing_mode="stretch_width")
+                                css_classes=["corrcore-growth-summary"], **readout_box(100))
 
     def panel(self):
         """The card's content: the map, what it shows, and the readout at the operating point."""

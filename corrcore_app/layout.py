@@ -15,6 +15,14 @@ from corrcore_app import export as X
 from corrcore_app.inputs import STUDY_FACTORS, TRACK_INPUTS
 
 
+def readout_box(height: int) -> dict:
+    """Options of a text readout that changes at every slider step (the 3D caption, the split, the growth
+    summary): a fixed height, scrolling if the text is longer. A readout sized by its text makes the
+    browser lay out the whole page again when the text changes: 200 - 500 ms of its main thread per
+    step on a 2-core machine's headless Chromium, measured in a CPU profile of the page."""
+    return {"sizing_mode": "stretch_width", "height": height, "styles": {"overflow-y": "auto"}}
+
+
 def _inputs(state, names, throttled: bool = False):
     return pn.Param(state.param, parameters=list(names), show_name=False, sizing_mode="stretch_width",
                     widgets={n: {"throttled": True} for n in names if throttled and

@@ -16,12 +16,8 @@ import numpy as np
 import panel as pn
 
 from corrcore_app import growth as G
+from corrcore_app.growth_view import GROWTH, SPEED, WAVELENGTH  # and its HoloViews set-up
 
-hv.extension("bokeh", logo=False)
-
-SPEED = hv.Dimension("speed_kmh", label="Speed V", unit="km/h")
-WAVELENGTH = hv.Dimension("wavelength_cm", label="Roughness wavelength", unit="cm")
-GROWTH = hv.Dimension("growth", label="Growth", unit=G.GROWTH_UNIT)
 HEIGHT = 340
 WIDTH = 290
 
