@@ -40,10 +40,10 @@ def run():
     from corrcore.track import _kernels
     from corrcore.track.moving_load import track_arrays
     arr = track_arrays(model)
-    rows = np.empty((2, model.n_rail))
-    _kernels.head_rows(arr.k, arr.family, arr.amplitude, arr.motion, 0.3, 0.0, arr.h_head, rows)
+    rows = np.empty((5, model.n_rail))
+    _kernels.railhead_rows(arr.rail, 0.3, 0.0, rows)          # compile / load the numba cache
 
     def rows_eval():
         for i in range(n):
-            _kernels.head_rows(arr.k, arr.family, arr.amplitude, arr.motion, 0.3 + 1e-4 * i, 0.0, arr.h_head, rows)
+            _kernels.railhead_rows(arr.rail, 0.3 + 1e-4 * i, 0.0, rows)
     yield "railhead rows at a moving point (numba)", best_of(rows_eval, 3) / n * 1e6, "us"

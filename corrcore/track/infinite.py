@@ -83,7 +83,7 @@ import numpy as np
 from numpy.polynomial.legendre import leggauss
 from scipy.special import sici
 
-from corrcore.track import _kernels
+from corrcore.track import _cell_kernels
 from corrcore.track.model import pad_in_series
 from corrcore.track.parameters import RailSection, TrackParameters
 from corrcore.track.rail import foot_coefficients
@@ -115,7 +115,7 @@ class RailMotion:
         """(omega_b^2 in rad^2/s^2, w_b = 1/m_b) at wavenumbers k (rad/m); numba kernel."""
         k = np.ascontiguousarray(np.atleast_1d(k), dtype=float)
         w2, wt = np.empty_like(k), np.empty_like(k)
-        _kernels.rail_dispersion_many(np.asarray(self.par, dtype=float), branch, k, w2, wt)
+        _cell_kernels.rail_dispersion_many(np.asarray(self.par, dtype=float), branch, k, w2, wt)
         return w2, wt
 
     def static_compliance_tail(self, dx, K: float) -> np.ndarray:
@@ -195,8 +195,8 @@ class BlochCell:
         return out
 
     @cached_property
-    def kernel_data(self) -> _kernels.UnitCell:
-        """The cell for _kernels.bloch_cell: par (3, 5), cut (3, 2) (cut < 0: no branch), n_harm (3,),
+    def kernel_data(self) -> _cell_kernels.UnitCell:
+        """The cell for _cell_kernels.bloch_cell: par (3, 5), cut (3, 2) (cut < 0: no branch), n_harm (3,),
         damping, spacing and foot coefficients."""
         par = np.array([m.par for m in self.motions], dtype=float)
         cut = -np.ones((3, 2))
@@ -204,7 +204,7 @@ class BlochCell:
         for i, c in enumerate(self.cut):
             cut[i, :len(c)] = c
             n_harm[i] = int(np.ceil((max(c) * self.d + np.pi) / (2 * np.pi)))   # all |k_m| <= cut
-        return _kernels.UnitCell(par, cut, n_harm, float(self.zeta), float(self.d), self.foot, self.foot_inv)
+        return _cell_kernels.UnitCell(par, cut, n_harm, float(self.zeta), float(self.d), self.foot, self.foot_inv)
 
     def breakpoints(self) -> np.ndarray:
         """Phases in (0, pi) where a Bloch harmonic crosses its cut-off, |mu + 2 pi m| = cut d:
@@ -256,13 +256,13 @@ class Integrand:
         from corrcore.track.receptance import sleeper_seat_receptance
         self.cell, self.pts = cell, pts
         self.omega = np.ascontiguousarray(omega, dtype=float)
-        self.frequencies = _kernels.CellFrequencies(
+        self.frequencies = _cell_kernels.CellFrequencies(
             self.omega, np.ascontiguousarray(sleeper_seat_receptance(cell.sleeper, self.omega)),
             np.ascontiguousarray(cell.pad_impedance(self.omega)))
         n_harm = cell.kernel_data.n_harm
         xs = np.array([pts.x_in, pts.x_out, pts.x_out - pts.x_in])
         m = np.arange(-n_harm.max(), n_harm.max() + 1)
-        self.points = _kernels.CellPoints(np.exp(2j * np.pi * np.outer(xs, m) / cell.d), xs,
+        self.points = _cell_kernels.CellPoints(np.exp(2j * np.pi * np.outer(xs, m) / cell.d), xs,
                                           np.asarray(pts.c_out, dtype=float), np.asarray(pts.c_in, dtype=float),
                                           int(pts.rail), int(pts.rail_in))
 
@@ -271,7 +271,7 @@ class Integrand:
         fidx = np.ascontiguousarray(fidx, dtype=np.int64)
         mu = np.ascontiguousarray(mu, dtype=float)
         out = np.empty(mu.size, complex)
-        _kernels.bloch_cell(self.cell.kernel_data, self.frequencies, self.points, fidx, mu, out)
+        _cell_kernels.bloch_cell(self.cell.kernel_data, self.frequencies, self.points, fidx, mu, out)
         return out
 
     def grid(self, mu) -> np.ndarray:
