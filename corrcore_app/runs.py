@@ -50,10 +50,12 @@ class _Run(param.Parameterized):
 
 def time_left(elapsed_s: float, done: float, total: float) -> str:
     """", about 1 min 20 s left": the time left of a run whose ``done`` of ``total`` equal steps took
-    ``elapsed_s`` (the CLI's ETA, corrcore.sweeps.engine, in words); '' before the first step."""
+    ``elapsed_s`` (the CLI's ETA, corrcore.sweeps.engine.eta_seconds, in words); '' before the first
+    step and at the end."""
+    from corrcore.sweeps.engine import eta_seconds
     if done <= 0 or total <= done:
         return ""
-    s = round(elapsed_s * (total - done) / done)
+    s = round(eta_seconds(elapsed_s, done / total))
     text = f"{s // 60} min {s % 60:02d} s" if s >= 60 else f"{s} s"
     return f", about {text} left"
 

@@ -237,3 +237,20 @@ def test_sweep_on_a_scheduler_started_with_dask_scheduler_and_dask_worker(tmp_pa
     again = subprocess.run(p.args, capture_output=True, text=True, env=env(), timeout=600)
     assert again.returncode == 0 and "6 of 6 points done, 0 to run" in again.stderr
     assert json.loads(again.stdout)["wear_max_m"] == result["wear_max_m"]
+
+
+def test_the_cli_and_the_app_extrapolate_one_eta():
+    """The CLI's progress line and the app's status give the same time left (one extrapolation,
+    corrcore.sweeps.engine.eta_seconds): 1 of 4 equal steps in 30 s leaves 90 s (exact arithmetic)."""
+    import io
+
+    from corrcore.sweeps.engine import Progress, eta_seconds
+    from corrcore_app.runs import time_left
+    assert eta_seconds(30.0, 0.25) == 90.0 and np.isnan(eta_seconds(30.0, 0.0))
+    assert time_left(30.0, 1, 4) == ", about 1 min 30 s left"
+    assert time_left(30.0, 0, 4) == "" and time_left(30.0, 4, 4) == ""
+    stream = io.StringIO()
+    progress = Progress(stream, interval=0.0)
+    progress.t0 -= 30.0                                   # as if it had started 30 s ago
+    progress(1, 0, 4)
+    assert re.search(r"ETA 0:01:(29|30|31)", stream.getvalue()), stream.getvalue()

@@ -119,11 +119,17 @@ class Progress:
         self.last = now
         elapsed = now - self.t0
         share = done / max(self.total, 1) if fraction is None else fraction
-        eta = elapsed * (1.0 - share) / share if share > 0 else math.nan
+        eta = eta_seconds(elapsed, share)
         text = (f"{self.label}: {done}/{self.total} points ({100 * done / max(self.total, 1):.0f} %"
                 f"{f', {failed} failed' if failed else ''}), elapsed {_clock(elapsed)}, ETA {_clock(eta)}")
         end = "\n" if not self.tty or done >= self.total else ""
         print(("\r" if self.tty else "") + text, end=end, file=self.stream, flush=True)
+
+
+def eta_seconds(elapsed_s: float, share: float) -> float:
+    """Time left (s) of a run that did ``share`` (0 - 1) of its work in ``elapsed_s``, extrapolated at the
+    same pace; NaN before any work is done. The one ETA of the CLI and the app (corrcore_app.runs)."""
+    return elapsed_s * (1.0 - share) / share if share > 0 else math.nan
 
 
 def _clock(seconds: float) -> str:
