@@ -31,7 +31,7 @@ from corrcore_app.runs import WearRun
 from corrcore_app.wear import WearInputs
 
 PROBE_SECONDS = 60.0
-"""A restarted worker is back in about 2 s (its nanny's grace) + 3 s (a worker's start) on an idle machine."""
+"""A restarted worker is back in about 5 s on an idle machine (measured): up to 4 s of grace, then a start."""
 
 
 @pytest.fixture(scope="module")
