@@ -283,7 +283,10 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self.state.initialise()                   # starts the background work; its results wait for the page
         # one root per area: Bokeh recomputes the document's model graph once per root added (1.2 s for
         # 24 roots, on the event loop, for every new session)
-        return pn.template.BootstrapTemplate(title="Corrugation Explorer", sidebar_width=330,
+        # no template busy indicator: Panel sets every session's indicator at each event it processes,
+        # and each setting re-resolved the theme's files on disk (100 - 130 ms of the event loop per
+        # slider step, measured with cProfile); the spinner above shows the slow computations
+        return pn.template.BootstrapTemplate(title="Corrugation Explorer", sidebar_width=330, busy_indicator=None,
                                              sidebar=[pn.Column(*sidebar(self.state, speed, upload, cases),
                                                                 sizing_mode="stretch_width")],
                                              main=[pn.Column(*main, sizing_mode="stretch_width")])

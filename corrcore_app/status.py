@@ -14,8 +14,8 @@ the track (0.1 - 2 s) and the growth map (0.3 - 2 s; its kinds share one growth 
 each have a thread; the quick kinds (receptance, scene) share one, in order."""
 SLOW = ("wheelset",)
 """Kinds that take seconds (a new model may be built): the status line names them while they run. The
-others take tens of milliseconds; a view shows them by its busy indicator, not by rewriting the status
-line at every slider step (which would re-lay out the page in the browser each time)."""
+others take tens to hundreds of milliseconds: their plots follow as the results come, and the status
+line is not rewritten at every slider step (which would re-lay out the page in the browser each time)."""
 
 
 def slow_computing(computing: list) -> bool:
