@@ -159,8 +159,8 @@ def result(future, cancelled=lambda: False, timeout: float | None = None):
 
     The wait is on the future's done callback, never ``future.result(timeout=...)``: that call races
     its own timeout inside distributed (an asyncio CancelledError escapes ``distributed.utils.sync`` as
-    "UnboundLocalError: ... 'result'", dask/distributed issue 8514), and a run polling it 10 times a
-    second failed that way in 2 of 4 first track studies of a served app (measured)."""
+    "UnboundLocalError: ... 'result'", a known distributed bug), and a run polling it 10 times a second
+    failed that way in 2 of 4 first track studies of a served app (measured)."""
     done = threading.Event()
     future.add_done_callback(lambda _future: done.set())
     deadline = None if timeout is None else time.monotonic() + timeout
