@@ -7,9 +7,9 @@ thread (the nanny sets OPENBLAS_NUM_THREADS=1). This process runs it on several,
 round differently, and the rigid wheelset's stick-slip turns that into up to 0.3 % in its longitudinal
 force (measured): so the reference is not computed here. The
 sweep panel's points are compared bit for bit with ``corrcore.sweeps.run_sweep`` on the same client
-(both run compute_point on the same workers). "Frees its workers": after a cancel, two probe tasks
-run side by side on the two workers within PROBE_SECONDS, long before the cancelled run would have
-ended (200 simulations: about two minutes here).
+(both run compute_point on the same workers). "Frees its workers": after a cancel, both workers come
+back restarted and each runs a probe task within PROBE_SECONDS, long before the cancelled run would
+have ended (200 simulations: about two minutes here).
 """
 
 from __future__ import annotations
@@ -128,6 +128,7 @@ def test_a_cancelled_wear_run_frees_its_workers(client):
         other = asyncio.ensure_future(second.run(inputs2))
         await _until(lambda: _busy_workers(client) == 2, 60, "both workers to run the wear tasks")
         await asyncio.sleep(1.0)
+        busy = set(client.scheduler_info()["workers"])
         t0 = time.perf_counter()
         run.cancel()
         second.cancel()
@@ -137,13 +138,19 @@ def test_a_cancelled_wear_run_frees_its_workers(client):
         await _until(lambda: not any(client.processing().values()) and scheduler_keys(client, "wear-") == [],
                      60.0, "the scheduler to drop the cancelled tasks")
         timing["dropped"] = time.perf_counter() - t0
-        probes = [client.submit(lambda: (time.sleep(1.0), os.getpid())[1], pure=False) for _ in range(2)]
+        # both workers come back restarted (new addresses; they come back one after the other), and each
+        # runs a probe of its own
+        await _until(lambda: len(set(client.scheduler_info()["workers"]) - busy) == 2, PROBE_SECONDS,
+                     "both workers to come back")
+        fresh = sorted(set(client.scheduler_info()["workers"]) - busy)
+        probes = [client.submit(lambda: (time.sleep(1.0), os.getpid())[1], pure=False, workers=[address],
+                                allow_other_workers=False) for address in fresh]
         pids = client.gather(probes)
         timing["free"] = time.perf_counter() - t0
         return pids
     pids = asyncio.run(scenario())
     print(f"cancel: the run ended {timing['cancel']:.2f} s after Cancel, its tasks left the scheduler after "
-          f"{timing['dropped']:.2f} s; two probe tasks done side by side "
+          f"{timing['dropped']:.2f} s; a probe task done on each restarted worker "
           f"{timing['free']:.1f} s after it")
     # the times are printed (benchmarks/bench_app.py measures them); asserted: the run ended cancelled, and
     # its workers were freed, not finished: the probes ran long before the 200-simulation runs could end
