@@ -30,7 +30,7 @@ from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
 from corrcore_app.layout import downloads, main_area, readout_box, run_list_card, runs_panel, sidebar
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
 from corrcore_app.state import ExplorerState
-from corrcore_app.status import LANES, slow_computing, status_markdown
+from corrcore_app.status import LANES, SCENE_BUSY, slow_computing, status_markdown
 from corrcore_app.viewer3d import DISPLAY_HZ
 
 log = logging.getLogger(__name__)
@@ -42,10 +42,13 @@ def _served_document():
     return doc if doc is not None and doc.session_context is not None else None
 
 
-def scene_caption(spec) -> str:
+def scene_caption(spec, busy: bool = False) -> str:
+    """The 3D view's caption: the waves on show, and while ``busy`` (status.scene_busy) that they are the
+    last model's."""
+    head = f"**{SCENE_BUSY} ...** " if busy else ""
     if spec is None:
-        return ""
-    return (f"{spec.caption}. Seen from the fixed frame, slowed down so the wave does {DISPLAY_HZ:g} cycle per "
+        return head
+    return head + (f"{spec.caption}. Seen from the fixed frame, slowed down so the wave does {DISPLAY_HZ:g} cycle per "
             f"second; the orange ball is a point of the wheel, turning at the spin {spec.spin:.1f} rad/s on the "
             "same time scale.")
 
@@ -177,6 +180,13 @@ class CorrugationExplorer(pn.viewable.Viewer):
             hub.scene.set_geometry(mesh.vertices, mesh.faces, mesh.r_outer, mesh.contact)
             hub.geometry_key = mesh.key
         hub.scene.show(self.state.scene)
+        self._show_scene_busy()
+
+    @param.depends("state.scene_busy", watch=True)
+    def _show_scene_busy(self) -> None:
+        """The "computing" label over the solid while its model is being replaced (the animation goes on)."""
+        if self._hub is not None:
+            self._hub.scene.set_busy(SCENE_BUSY + " ..." if self.state.scene_busy else "")
 
     @param.depends("state.amplitude_percent", "state.playing", "state.color_by_displacement", watch=True)
     def _scene_options(self) -> None:
@@ -210,7 +220,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         frame = pn.pane.HTML(f'<iframe src="{url}" title="3D view" '
                              f'style="width:100%;height:440px;border:0" class="corrcore-viser"></iframe>',
                              sizing_mode="stretch_width", height=450)
-        caption = pn.pane.Markdown(pn.bind(scene_caption, self.state.param.scene),
+        caption = pn.pane.Markdown(pn.bind(scene_caption, self.state.param.scene, self.state.param.scene_busy),
                                    css_classes=["corrcore-scene-caption"], **readout_box(130))
         split = pn.pane.Markdown(pn.bind(self._split_text, self.state.param.mode, self.state.param.speed_kmh,
                                          self.state.param.campbell), css_classes=["corrcore-split"],

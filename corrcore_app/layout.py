@@ -123,7 +123,7 @@ def download(state, label: str, filename: str, make, ready) -> pn.widgets.FileDo
         except X.NothingToExport as exc:
             data = f"# {exc}\n"
         return io.BytesIO(data) if isinstance(data, bytes) else io.StringIO(data)
-    return pn.widgets.FileDownload(callback=callback, filename=filename, label=label, button_type="light",
+    return pn.widgets.FileDownload(callback=callback, filename=filename, label=label, color="light",
                                    disabled=ready.rx.not_(), embed=False, width=150,
                                    css_classes=[f"corrcore-download-{filename.replace('.', '-')}"])
 

@@ -34,6 +34,7 @@ from corrcore_app.inputs import STUDY_FACTORS, TRACK_INPUTS, ExplorerInputs
 from corrcore_app.run_list import RunList, study_record, wear_record
 from corrcore_app.runner import RunCache
 from corrcore_app.runs import TrackStudy, WearRun
+from corrcore_app.status import scene_busy
 from corrcore_app.sweep_run import SweepRun
 from corrcore_app.viewer3d import SceneMesh, SceneSpec, scene_model
 
@@ -67,6 +68,8 @@ class ExplorerState(ExplorerInputs):
     show_3d = param.Boolean(False, precedence=-1, doc="compute the 3D scene (a view with a 3D panel sets it)")
     scene = param.ClassSelector(class_=SceneSpec, default=None, doc="the selected mode's waves at the speed")
     scene_mesh = param.ClassSelector(class_=SceneMesh, default=None, doc="the solid the scene animates")
+    scene_busy = param.Boolean(False, doc="the scene shows an older model than the one asked for "
+                                          "(corrcore_app.status.scene_busy)")
     status = param.String("", doc="what the plots show (Markdown)")
     error = param.String("", doc="the last error ('' when the last inputs were good)")
     computing = param.List([], doc="kinds of background computation under way (keys of COMPUTING)")
@@ -159,6 +162,11 @@ class ExplorerState(ExplorerInputs):
         kinds = set(self.computing) | {kind} if on else set(self.computing) - {kind}
         if kinds != set(self.computing):
             self.param.update(computing=sorted(kinds), busy=bool(kinds))
+
+    @param.depends("computing", "model_key", "scene_mesh", watch=True)
+    def _scene_busy(self) -> None:
+        mesh = self.scene_mesh
+        self.scene_busy = scene_busy(self.computing, self.model_key, None if mesh is None else mesh.key)
 
     # -- wheelset -----------------------------------------------------------------------------------
     @param.depends("geometry", "uploaded", "model_kind", "stress_stiffening", watch=True)

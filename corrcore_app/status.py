@@ -29,3 +29,14 @@ def status_markdown(status: str, computing: list) -> str:
     if computing and (not status or slow_computing(computing)):
         return "Computing: " + ", ".join(COMPUTING.get(k, k) for k in computing) + " ..."
     return status
+
+
+SCENE_BUSY = "Computing the new wheelset model: the 3D view shows the last one until it is ready"
+"""What the 3D view says (a label over the solid, and the caption) while its model is being replaced."""
+
+
+def scene_busy(computing: list, model_key: str | None, scene_key: str | None) -> bool:
+    """True while the 3D view shows an older model than the one asked for: a wheelset computation (a new
+    geometry, model kind or stress stiffening) is under way, or the diagram already shows a new geometry
+    whose 3D solid (``scene_key``, the key of the scene's SceneMesh) is still being computed."""
+    return "wheelset" in computing or (scene_key is not None and scene_key != model_key)

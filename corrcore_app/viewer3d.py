@@ -146,6 +146,9 @@ class WheelsetScene:
         self._wake = threading.Event()
         self._pending_geometry = None
         self._pending_spec = None
+        self._pending_busy = None
+        self._busy = None              # the "computing" label while the model is being replaced
+        self.busy_text = ""
         self._marker_offsets = [0.0]
         server.scene.set_up_direction("+z")
         server.gui.configure_theme(control_width="small", show_logo=False, show_share_button=False)
@@ -169,13 +172,21 @@ class WheelsetScene:
             self._pending_spec = (spec,)
         self._wake.set()
 
-    def _apply_pending(self) -> bool:
-        """In the animation thread: apply a new geometry or spec; True if something changed."""
+    def set_busy(self, text: str) -> None:
+        """Say ``text`` over the solid (a model is being replaced; the animation goes on), or nothing ("")."""
         with self._lock:
-            geometry, spec = self._pending_geometry, self._pending_spec
-            self._pending_geometry = self._pending_spec = None
+            self._pending_busy = (str(text),)
+        self._wake.set()
+
+    def _apply_pending(self) -> bool:
+        """In the animation thread: apply a new geometry, spec or busy text; True if something changed."""
+        with self._lock:
+            geometry, spec, busy = self._pending_geometry, self._pending_spec, self._pending_busy
+            self._pending_geometry = self._pending_spec = self._pending_busy = None
+        if busy is not None:
+            self._show_busy(busy[0])
         if geometry is None and spec is None:
-            return False
+            return busy is not None
         if geometry is not None:
             self._base, self._faces, self._r_outer, self._contact = geometry
             self._rebuild(1)
@@ -208,10 +219,22 @@ class WheelsetScene:
                                           position=(dx, 0.0, 0.0))
             label = scene.add_label(f"/wheelset/{i}/label", "", position=(dx, 0.0, self._r_outer + 0.15))
             self._handles.append((mesh, cloud, label))
+        if self.busy_text:
+            self._show_busy(self.busy_text)          # above the new solid
         r, y = self._contact
         if self._marker is None:
             self._marker = scene.add_icosphere("/spin_marker", radius=0.035, color=(255, 127, 14))
         self._marker_offsets = offsets
+
+    def _show_busy(self, text: str) -> None:
+        """The busy label: above the copies and their labels, the same size on screen at any zoom."""
+        self.busy_text = text
+        if self._busy is not None:
+            self._busy.remove()
+            self._busy = None
+        if text:
+            self._busy = self.server.scene.add_label("/busy", text, position=(0.0, 0.0, self._r_outer + 0.45),
+                                                     anchor="bottom-center", font_screen_scale=1.25)
 
     def _frame_camera(self, offsets) -> None:
         """Point the camera (of the clients there and of those to come) at the copies, from a distance that

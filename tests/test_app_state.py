@@ -374,3 +374,51 @@ def test_the_mode_widget_and_the_scene_agree_after_a_geometry_change(paper_model
         assert view.campbell.lines.selected.indices == [state.mode_index()]
     finally:
         view.end_session()
+
+
+def test_the_3d_view_says_it_is_computing_while_a_new_model_builds(paper_model):
+    """While a new geometry's model and solid are computed, the 3D view goes on animating the last one and
+    says so, over the solid and in its caption; once the new solid is on show, it says nothing more."""
+    import time
+
+    import panel as pn
+
+    from corrcore_app.explorer import CorrugationExplorer
+    from corrcore_app.status import SCENE_BUSY
+    engine = ManualEngine()
+    view = CorrugationExplorer(state=ExplorerState(engine=engine), viewer3d=True)
+    try:
+        page = view.page()
+        engine.run_pending()
+        state, scene = view.state, view.hub.scene
+        caption = next(p for p in page.main[0].select(pn.pane.Markdown) if "corrcore-scene-caption" in p.css_classes)
+
+        def label_is(text):
+            deadline = time.monotonic() + 5.0        # the animation thread takes requests up within 0.2 s
+            while scene.busy_text != text and time.monotonic() < deadline:
+                time.sleep(0.02)
+            return scene.busy_text == text
+        assert not state.scene_busy and SCENE_BUSY not in caption.object and label_is("")
+        state.geometry = "thin-disc"                           # submitted, not yet computed
+        assert state.scene_busy and state.scene_mesh.key == "paper" and state.scene is not None
+        assert caption.object.startswith(f"**{SCENE_BUSY} ...**") and label_is(SCENE_BUSY + " ...")
+        seen = []
+        state.param.watch(lambda e: seen.append((e.new, state.model_key, state.scene_mesh.key)), "scene_busy")
+        engine.run_pending()
+        assert state.scene_mesh.key == state.model_key == "thin-disc"
+        assert seen[-1] == (False, "thin-disc", "thin-disc") and not state.scene_busy
+        assert SCENE_BUSY not in caption.object and label_is("")
+        state.stress_stiffening = False                         # same solid, new modes: busy while they compute
+        assert state.scene_busy and label_is(SCENE_BUSY + " ...")
+        engine.run_pending()
+        assert not state.scene_busy and label_is("")
+    finally:
+        view.end_session()
+
+
+def test_scene_busy_follows_the_model_and_the_solid():
+    from corrcore_app.status import scene_busy
+    assert scene_busy(["wheelset"], "paper", "paper")           # new modes of the same solid
+    assert scene_busy(["scene"], "thin-disc", "paper")          # the diagram is new, the solid not yet
+    assert not scene_busy(["receptance", "scene"], "paper", "paper")    # a speed step: no message
+    assert not scene_busy([], "paper", None)                    # no 3D view
