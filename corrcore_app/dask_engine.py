@@ -70,6 +70,8 @@ def client():
             return _client
         import dask
         from distributed import Client
+
+        from corrcore_app.warm_up import WarmUp
         address = os.environ.get(SCHEDULER_VARIABLE) or None
         if address is not None:
             from corrcore.errors import InputError
@@ -81,6 +83,7 @@ def client():
                 raise InputError(f"{SCHEDULER_VARIABLE} = {address!r}: no Dask scheduler answered within "
                                  f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__}): start one with `dask scheduler` "
                                  "or unset the variable for a local cluster") from None
+            _client.register_plugin(WarmUp())
             return _client
         from corrcore.sweeps.engine import local_cluster
         from corrcore_app.builds import handover_folder
@@ -90,8 +93,10 @@ def client():
                               "distributed.nanny.environ": environ}):
             _cluster = local_cluster(worker_count())
         _client = Client(_cluster, set_as_default=False)
+        _client.register_plugin(WarmUp())
         atexit.register(shutdown)       # scripts and notebooks; the server calls it at its exit
         return _client
+
 
 
 def started():

@@ -30,7 +30,7 @@ from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
 from corrcore_app.layout import downloads, main_area, readout_box, run_list_card, runs_panel, sidebar
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
 from corrcore_app.state import ExplorerState
-from corrcore_app.status import LANES, SCENE_BUSY, slow_computing, status_markdown
+from corrcore_app.status import LANES, SCENE_BUSY, SCENE_BUSY_LABEL, slow_computing, status_markdown
 from corrcore_app.viewer3d import DISPLAY_HZ
 
 log = logging.getLogger(__name__)
@@ -186,7 +186,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
     def _show_scene_busy(self) -> None:
         """The "computing" label over the solid while its model is being replaced (the animation goes on)."""
         if self._hub is not None:
-            self._hub.scene.set_busy(SCENE_BUSY + " ..." if self.state.scene_busy else "")
+            self._hub.scene.set_busy(SCENE_BUSY_LABEL if self.state.scene_busy else "")
 
     @param.depends("state.amplitude_percent", "state.playing", "state.color_by_displacement", watch=True)
     def _scene_options(self) -> None:

@@ -1,11 +1,11 @@
 """The growth-rate map panel: a HoloViews heat map of the state's growth map, bound to the state.
 
-Layers (each a ``hv.DynamicMap`` on the state's parameters): the map (``hv.Image`` of growth per
-passage in ``corrcore_app.growth.GROWTH_UNIT``, diverging colours with 0 neutral, hover: growth, wear
-phase, excitation frequency) and the Campbell branches that meet at the diagram's crossings
-(wavelength = V / f(V), their meeting points marked and named). The operating point is a Bokeh glyph
-added by a hook, its source moved with the speed and wavelength (no HoloViews redraw at a slider
-step). A click on the map sets the speed and wavelength
+The map is a ``hv.DynamicMap`` on the state's growth result (``hv.Image`` of growth per passage in
+``corrcore_app.growth.GROWTH_UNIT``, diverging colours with 0 neutral, hover: growth, wear phase,
+excitation frequency). The Campbell branches that meet at the diagram's crossings (wavelength =
+V / f(V), their meeting points marked and named) and the operating point are Bokeh glyphs added by a
+hook, their sources changed with the diagram, the speed and the wavelength (no HoloViews redraw then).
+A click on the map sets the speed and wavelength
 (:meth:`corrcore_app.state.ExplorerState.set_operating_point`). The state computes; this only draws.
 """
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 import holoviews as hv
 import numpy as np
 import panel as pn
-from bokeh.models import ColumnDataSource
+from bokeh.models import ColumnDataSource, HoverTool
 from holoviews import streams
 
 from corrcore_app import growth as G
@@ -51,21 +51,13 @@ def _image(result):
         title="Linear growth rate per passage (red: the roughness grows, blue: it decays)")
 
 
-def _branches(campbell):
-    curves = G.crossing_curves(campbell) if campbell is not None else {"xs": [], "ys": [], "label": [],
-                                                                        "speed_kmh": [], "wavelength_cm": [],
-                                                                        "name": []}
-    paths = hv.Path([{SPEED.name: x, WAVELENGTH.name: y, "branch": lb}
-                     for x, y, lb in zip(curves["xs"], curves["ys"], curves["label"])],
-                    kdims=[SPEED, WAVELENGTH], vdims=["branch"]).opts(
-        color="black", line_dash="dashed", line_width=1.2, alpha=0.7, tools=["hover"])
-    points = hv.Points((curves["speed_kmh"], curves["wavelength_cm"], curves["name"]),
-                       kdims=[SPEED, WAVELENGTH], vdims=["crossing"]).opts(
-        marker="square", size=9, color="white", line_color="black", tools=["hover"])
-    labels = hv.Labels((curves["speed_kmh"], curves["wavelength_cm"], curves["name"]),
-                       kdims=[SPEED, WAVELENGTH], vdims=["crossing"]).opts(
-        text_font_size="9pt", yoffset=0.9, text_color="black")
-    return paths * points * labels
+def _branch_data(campbell) -> tuple[dict, dict]:
+    """(lines, crossings): the sources' data of the crossing branches (G.crossing_curves) on the map."""
+    if campbell is None:
+        return dict(xs=[], ys=[], branch=[]), dict(x=[], y=[], crossing=[])
+    c = G.crossing_curves(campbell)
+    return (dict(xs=[list(x) for x in c["xs"]], ys=[list(y) for y in c["ys"]], branch=list(c["label"])),
+            dict(x=list(c["speed_kmh"]), y=list(c["wavelength_cm"]), crossing=list(c["name"])))
 
 
 class GrowthMapView:
@@ -77,27 +69,47 @@ class GrowthMapView:
         self.state = state
         self._schedule = schedule or (lambda callback: callback())
         image = hv.DynamicMap(_image, streams=[streams.Params(state.growth, ["result"])])
-        branches = hv.DynamicMap(_branches, streams=[streams.Params(state, ["campbell"])])
-        # the operating point is a Bokeh glyph of its own, moved by replacing its source's data: a HoloViews
-        # stream on the speed re-rendered the whole overlay on the server's event loop at every slider step
-        # (measured: 2 s before a moved slider's receptance reached the page)
+        # the operating point and the crossing branches are Bokeh glyphs of their own, changed by replacing
+        # their sources' data: a HoloViews stream on the speed re-rendered the whole overlay on the server's
+        # event loop at every slider step (measured: 2 s before a moved slider's receptance reached the
+        # page), and a HoloViews layer of the branches took 1.05 s of a new model's 1.2 s update (cProfile
+        # of the served thin disc: Path datasets, one per branch)
         self.point = ColumnDataSource(dict(x=[state.speed_kmh], y=[state.wavelength_cm]),
                                       name="growth_operating_point")
+        lines, crossings = _branch_data(state.campbell)
+        self.branch_lines = ColumnDataSource(lines, name="growth_branches")
+        self.crossings = ColumnDataSource(crossings, name="growth_crossings")
         state.param.watch(self._move_point, ["speed_kmh", "wavelength_cm"])
+        state.param.watch(self._show_branches, ["campbell"])
         self.tap = streams.Tap(source=image, x=None, y=None)
         self.tap.add_subscriber(self._on_tap)
-        self.overlay = (image * branches).opts(
-            hv.opts.Overlay(legend_position="right", responsive=True, height=HEIGHT, xlim=BOUNDS[0::2],
-                            ylim=BOUNDS[1::2], hooks=[self._draw_point]))
+        self.overlay = image.opts(responsive=True, height=HEIGHT, xlim=BOUNDS[0::2], ylim=BOUNDS[1::2],
+                                  hooks=[self._draw_glyphs])
         self.pane = pn.pane.HoloViews(self.overlay, sizing_mode="stretch_width", height=HEIGHT,
                                       css_classes=["corrcore-growth-map"], linked_axes=False)
 
-    def _draw_point(self, plot, element) -> None:
-        """HoloViews hook: the operating point's glyph on the map's figure (once per figure)."""
+    def _draw_glyphs(self, plot, element) -> None:
+        """HoloViews hook: the crossing branches (dashed), their crossings (squares, named) and the
+        operating point on the map's figure (once per figure)."""
         figure = plot.state
-        if not any(getattr(r, "data_source", None) is self.point for r in figure.renderers):
-            figure.scatter("x", "y", source=self.point, marker="circle", size=13, fill_alpha=0, line_color="lime",
-                           line_width=3)
+        if any(getattr(r, "data_source", None) is self.point for r in figure.renderers):
+            return
+        lines = figure.multi_line("xs", "ys", source=self.branch_lines, line_color="black", line_dash="dashed",
+                                  line_width=1.2, line_alpha=0.7)
+        squares = figure.scatter("x", "y", source=self.crossings, marker="square", size=9, fill_color="white",
+                                 line_color="black")
+        figure.text("x", "y", text="crossing", source=self.crossings, text_font_size="9pt", text_align="center",
+                    text_baseline="bottom", y_offset=-7, text_color="black")
+        figure.add_tools(HoverTool(renderers=[lines], tooltips=[("branch", "@branch")]),
+                         HoverTool(renderers=[squares], tooltips=[("crossing", "@crossing"),
+                                                                  ("speed", "@x{0.0} km/h"),
+                                                                  ("wavelength", "@y{0.00} cm")]))
+        figure.scatter("x", "y", source=self.point, marker="circle", size=13, fill_alpha=0, line_color="lime",
+                       line_width=3)
+
+    def _show_branches(self, *events) -> None:
+        lines, crossings = _branch_data(self.state.campbell)
+        self.branch_lines.data, self.crossings.data = lines, crossings
 
     def _move_point(self, *events) -> None:
         self.point.data = dict(x=[self.state.speed_kmh], y=[self.state.wavelength_cm])

@@ -32,7 +32,9 @@ def status_markdown(status: str, computing: list) -> str:
 
 
 SCENE_BUSY = "Computing the new wheelset model: the 3D view shows the last one until it is ready"
-"""What the 3D view says (a label over the solid, and the caption) while its model is being replaced."""
+"""What the 3D view's caption says while its model is being replaced."""
+SCENE_BUSY_LABEL = "Computing the new wheelset model ..."
+"""The label over the solid meanwhile (short: it sits in the scene)."""
 
 
 def scene_busy(computing: list, model_key: str | None, scene_key: str | None) -> bool:

@@ -75,6 +75,29 @@ def test_the_client_is_local_on_loopback(client):
     print(f"round trip of an empty task: {(time.perf_counter() - t0) / 20 * 1e3:.1f} ms")
 
 
+def _warmed_up(dask_worker):
+    """On a worker (client.run): (the warm-up plugin is registered, its build has finished)."""
+    from corrcore_app.warm_up import DONE
+    return "corrcore-warm-up" in dask_worker.plugins, DONE.is_set()
+
+
+def test_every_worker_is_warmed_up_for_builds(client):
+    """Each worker (restarted ones too: the plugin runs at every start) loads and runs the build's modules
+    as it starts (corrcore_app/warm_up.py: a cold worker's first thin-disc build took 0.70 s of
+    task time against 0.25 s warm). Within 60 s of the start (the warm-up takes 0.3 - 1 s here)."""
+    _until_warmed_up(client)
+
+
+def _until_warmed_up(client, seconds: float = 60.0) -> None:
+    deadline = time.monotonic() + seconds
+    while True:
+        state = client.run(_warmed_up)
+        if all(all(v) for v in state.values()) or time.monotonic() > deadline:
+            break
+        time.sleep(0.5)
+    assert len(state) == 2 and all(v == (True, True) for v in state.values()), state
+
+
 def direct_core_calls(inputs: WearInputs) -> dict:
     """The run's pieces from the core's calls themselves (simulate, simulate rigid, evolve)."""
     from corrcore.simulation.evolution import evolve
@@ -156,6 +179,7 @@ def test_a_cancelled_wear_run_frees_its_workers(client):
     # its workers were freed, not finished: the probes ran long before the 200-simulation runs could end
     assert "Cancelled after 0 of 200" in run.status and not run.running
     assert len(set(pids)) == 2 and timing["free"] < PROBE_SECONDS
+    _until_warmed_up(client)                # the restarted workers were warmed up too
 
 
 def test_closing_the_run_cancels_its_futures(client):

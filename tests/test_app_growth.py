@@ -106,3 +106,27 @@ def test_the_operating_point_is_moved_without_a_holoviews_redraw():
     streams = [s for dmap in view.overlay.traverse(lambda x: x) for s in getattr(dmap, "streams", [])]
     assert not any("speed_kmh" in getattr(s, "parameters", []) or "speed_kmh" in getattr(s, "contents", {})
                    for s in streams)
+
+
+def test_the_crossing_branches_are_bokeh_glyphs_that_follow_the_diagram(state):
+    """The map's crossing branches, crossings and their names are drawn from Bokeh sources that follow
+    state.campbell (a HoloViews layer of them took 1.05 s of a new model's update in the served page);
+    no HoloViews stream watches the diagram."""
+    import holoviews as hv
+    from bokeh.models import MultiLine, Scatter, Text
+
+    from corrcore_app.growth_view import GrowthMapView
+    view = GrowthMapView(state)
+    curves = G.crossing_curves(state.campbell)
+    assert view.branch_lines.data["branch"] == curves["label"] and len(curves["label"]) >= 2
+    assert view.crossings.data["crossing"] == curves["name"] and "B-F" in curves["name"]
+    figure = hv.render(view.overlay)
+    glyphs = {type(r.glyph): r.data_source for r in figure.renderers if hasattr(r, "glyph")}
+    assert glyphs[MultiLine] is view.branch_lines and glyphs[Text] is view.crossings
+    assert any(r.data_source is view.point for r in figure.renderers if isinstance(r.glyph, Scatter))
+    streams = [s for dmap in view.overlay.traverse(lambda x: x) for s in getattr(dmap, "streams", [])]
+    assert not any("campbell" in getattr(s, "parameters", []) for s in streams)
+    state.geometry = "thin-disc"                   # computed at once (no server)
+    thin = G.crossing_curves(state.campbell)
+    assert view.branch_lines.data["branch"] == thin["label"] != curves["label"]
+    np.testing.assert_allclose(view.crossings.data["x"], thin["speed_kmh"])      # same numbers, exactly

@@ -384,7 +384,7 @@ def test_the_3d_view_says_it_is_computing_while_a_new_model_builds(paper_model):
     import panel as pn
 
     from corrcore_app.explorer import CorrugationExplorer
-    from corrcore_app.status import SCENE_BUSY
+    from corrcore_app.status import SCENE_BUSY, SCENE_BUSY_LABEL
     engine = ManualEngine()
     view = CorrugationExplorer(state=ExplorerState(engine=engine), viewer3d=True)
     try:
@@ -401,7 +401,7 @@ def test_the_3d_view_says_it_is_computing_while_a_new_model_builds(paper_model):
         assert not state.scene_busy and SCENE_BUSY not in caption.object and label_is("")
         state.geometry = "thin-disc"                           # submitted, not yet computed
         assert state.scene_busy and state.scene_mesh.key == "paper" and state.scene is not None
-        assert caption.object.startswith(f"**{SCENE_BUSY} ...**") and label_is(SCENE_BUSY + " ...")
+        assert caption.object.startswith(f"**{SCENE_BUSY} ...**") and label_is(SCENE_BUSY_LABEL)
         seen = []
         state.param.watch(lambda e: seen.append((e.new, state.model_key, state.scene_mesh.key)), "scene_busy")
         engine.run_pending()
@@ -409,7 +409,7 @@ def test_the_3d_view_says_it_is_computing_while_a_new_model_builds(paper_model):
         assert seen[-1] == (False, "thin-disc", "thin-disc") and not state.scene_busy
         assert SCENE_BUSY not in caption.object and label_is("")
         state.stress_stiffening = False                         # same solid, new modes: busy while they compute
-        assert state.scene_busy and label_is(SCENE_BUSY + " ...")
+        assert state.scene_busy and label_is(SCENE_BUSY_LABEL)
         engine.run_pending()
         assert not state.scene_busy and label_is("")
     finally:
