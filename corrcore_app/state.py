@@ -87,6 +87,7 @@ class ExplorerState(ExplorerInputs):
         self.engine = engine or Engine()
         self._started = False
         self._errors = 0                          # number of errors reported so far
+        self._requests: dict[str, int] = {}       # kind -> number of its newest request (_submit)
         super().__init__(**params)
         with param.edit_constant(self):
             self.study = TrackStudy(self.engine, SHARED_STUDIES if study_cache is None else study_cache,
@@ -132,26 +133,33 @@ class ExplorerState(ExplorerInputs):
 
     def _submit(self, kind: str, compute, apply, on_error=None) -> None:
         """compute() by the engine, then apply(result) here; a failure is reported (and on_error() called).
-        Success clears the error unless another error came after this request. Nothing once closed."""
+        Success clears the error unless another error came after this request. Nothing once closed.
+        The kind stays in ``computing`` until its result is applied (or reported), so that nothing says
+        "done" between the end of the computation and the plots showing it (the 3D view's busy label
+        went off and on again there); a request of the same kind made by ``apply`` keeps it on."""
         if self.engine.closed:
             return
         errors_before = self._errors
+        number = self._requests[kind] = self._requests.get(kind, 0) + 1
         self._mark(kind, True)
 
         def finish(value, error):
-            self._mark(kind, False)
-            if error is None:
-                try:
-                    apply(value)
-                except Exception as exc:
-                    error = exc
-                else:
-                    if self._errors == errors_before:
-                        self.clear_error()
-                    return
-            self.report(error)
-            if on_error is not None:
-                on_error()
+            try:
+                if error is None:
+                    try:
+                        apply(value)
+                    except Exception as exc:
+                        error = exc
+                    else:
+                        if self._errors == errors_before:
+                            self.clear_error()
+                        return
+                self.report(error)
+                if on_error is not None:
+                    on_error()
+            finally:
+                if self._requests[kind] == number:
+                    self._mark(kind, False)
         self.engine.submit(kind, compute, finish)
 
     def _cancel(self, kind: str) -> None:

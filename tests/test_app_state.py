@@ -406,7 +406,8 @@ def test_the_3d_view_says_it_is_computing_while_a_new_model_builds(paper_model):
         state.param.watch(lambda e: seen.append((e.new, state.model_key, state.scene_mesh.key)), "scene_busy")
         engine.run_pending()
         assert state.scene_mesh.key == state.model_key == "thin-disc"
-        assert seen[-1] == (False, "thin-disc", "thin-disc") and not state.scene_busy
+        # one change, when the new solid is on show: no "done" between the model's end and the scene's
+        assert seen == [(False, "thin-disc", "thin-disc")] and not state.scene_busy
         assert SCENE_BUSY not in caption.object and label_is("")
         state.stress_stiffening = False                         # same solid, new modes: busy while they compute
         assert state.scene_busy and label_is(SCENE_BUSY_LABEL)
