@@ -27,7 +27,17 @@ import param
 from corrcore_app import compute as C
 from corrcore_app.compare_view import ComparePlots
 from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
-from corrcore_app.layout import downloads, main_area, readout_box, run_list_card, runs_panel, sidebar
+from corrcore_app.layout import (
+    downloads,
+    loading_hint,
+    lower_cards,
+    main_area,
+    readout_box,
+    rule,
+    run_list_card,
+    runs_panel,
+    sidebar,
+)
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
 from corrcore_app.state import ExplorerState
 from corrcore_app.status import LANES, SCENE_BUSY, SCENE_BUSY_LABEL, slow_computing, status_markdown
@@ -65,6 +75,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self._closed = False                       # the session has ended: no more page updates
         self._loaded = False                       # the page has loaded in the browser
         self._early: list = []                     # deliveries waiting for the page to load
+        self._after_load: list = []                # parts of the page built once it has loaded (page())
         self._deliveries = threading.Lock()
         self._session_started = False
         self._use_3d = viewer3d
@@ -244,7 +255,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         from corrcore_app.sweep_view import sweep_panel
         self.state.show_growth = True
         sweep = sweep_panel(self.state.sweep, self.state.growth, start=self.state.run_sweep)
-        return pn.Column(self.growth_view.panel(), pn.layout.Divider(), sweep, sizing_mode="stretch_width")
+        return pn.Column(self.growth_view.panel(), rule(), sweep, sizing_mode="stretch_width")
 
     # -- page -----------------------------------------------------------------------------------------
     def _alert(self):
@@ -286,9 +297,25 @@ class CorrugationExplorer(pn.viewable.Viewer):
         view3d = self.view3d() if self._use_3d else pn.pane.Markdown("3D view off")
         buttons = downloads(self.state)
         main = main_area(pn.Column(self._alert(), pn.Row(spinner, self._status()), sizing_mode="stretch_width"),
-                         self.campbell.figure, view3d, self.receptance.figure, self.track.figure,
-                         self.growth_panel(), runs_panel(self.state, self.study_plot, self.wear_plots, buttons),
-                         run_list_card(self.state, self.compare_plots, buttons), buttons)
+                         self.campbell.figure, view3d, self.receptance.figure, self.track.figure, buttons)
+        lower = [pn.Column(sizing_mode="stretch_width") for _ in range(3)]
+
+        def fill_lower():
+            growth = pn.Column(self.growth_panel(), pn.Row(*buttons["growth"]), sizing_mode="stretch_width")
+            for column, content in zip(lower, (growth, runs_panel(self.state, self.study_plot, self.wear_plots,
+                                                                   buttons),
+                                               run_list_card(self.state, self.compare_plots, buttons))):
+                column.objects = [content]
+        # served: the lower cards' contents (a third of the page's models, the HoloViews maps among them) are
+        # built and sent once the page has loaded, after the results that were ready by then, so that the
+        # first plots come sooner (measured: the new session's document 1.2 - 1.6 s with them, 0.45 s
+        # without; the cards themselves are there from the start, styled by the template)
+        if self._doc is not None:
+            for column in lower:
+                column.objects = [loading_hint()]
+            self._after_load.append(fill_lower)
+        else:
+            fill_lower()
         self._sync_url()
         self.state.initialise()                   # starts the background work; its results wait for the page
         # one root per area: Bokeh recomputes the document's model graph once per root added (1.2 s for
@@ -299,7 +326,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         return pn.template.BootstrapTemplate(title="Corrugation Explorer", sidebar_width=330, busy_indicator=None,
                                              sidebar=[pn.Column(*sidebar(self.state, speed, upload, cases),
                                                                 sizing_mode="stretch_width")],
-                                             main=[pn.Column(*main, sizing_mode="stretch_width")])
+                                             main=[pn.Column(*main, *lower_cards(lower), sizing_mode="stretch_width")])
 
     def _sync_url(self) -> None:
         """The sidebar's inputs in the page's URL query, both ways: a link reopens the same view (values
@@ -334,9 +361,10 @@ class CorrugationExplorer(pn.viewable.Viewer):
             self._next_tick(callback)
 
     def _page_loaded(self) -> None:
-        with self._deliveries:                    # in order: what came early, then what comes now
+        with self._deliveries:                    # in order: what came early, the lower cards, what comes now
             self._loaded = True
-            early, self._early = self._early, []
+            early, self._early = self._early + self._after_load, []
+            self._after_load = []
             for callback in early:
                 self._next_tick(callback)
 

@@ -103,7 +103,7 @@ def runs_panel(state, study_plot, wear_plots, buttons):
                       pn.Column(study_plot.figure, pn.Row(*buttons["study"]),
                                 visible=state.study.param.results.rx.bool(), sizing_mode="stretch_width"),
                       sizing_mode="stretch_width")
-    return pn.Column(wear, pn.layout.Divider(), study, sizing_mode="stretch_width")
+    return pn.Column(wear, rule(), study, sizing_mode="stretch_width")
 
 
 def run_list_card(state, compare_plots, buttons):
@@ -154,14 +154,20 @@ def _hint(text: str, visible):
                          css_classes=["corrcore-hint"])
 
 
+def rule():
+    """A horizontal line between two parts of a card. Not ``pn.layout.Divider``: sent after the page had
+    loaded (the lower cards are), a Divider was drawn as a dot."""
+    return pn.pane.HTML('<hr style="border: 0; border-top: 1px solid #d0d0d0; margin: 4px 0">',
+                        sizing_mode="stretch_width")
+
+
 def _card(content, title: str):
     return pn.Card(content, title=title, sizing_mode="stretch_width", collapsible=False)
 
 
-def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, growth, runs, run_list,
-              buttons) -> list:
-    """The main area: the status header, then Campbell and 3D, the two receptances, the growth map, the runs
-    and the run list; ``buttons``: the download buttons by card (downloads())."""
+def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, buttons) -> list:
+    """The top of the main area: the status header, then Campbell and wheelset receptance, 3D, the track
+    receptance; ``buttons``: the download buttons by card (downloads())."""
     bokeh = lambda figure, key: pn.Column(pn.pane.Bokeh(figure, sizing_mode="stretch_width"),   # noqa: E731
                                           pn.Row(*buttons[key]), sizing_mode="stretch_width")
     return [
@@ -170,8 +176,19 @@ def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, 
                _card(bokeh(receptance_figure, "receptance"), "Wheelset receptance"), sizing_mode="stretch_width"),
         _card(view3d, "3D modes (viser)"),
         _card(bokeh(track_figure, "track"), "Track receptance"),
-        _card(pn.Column(growth, pn.Row(*buttons["growth"]), sizing_mode="stretch_width"),
-              "Growth-rate map: does the roughness grow here?"),
-        _card(runs, "Runs: wear and what-if studies"),
-        _card(run_list, "Run list: compare the finished runs"),
     ]
+
+
+LOWER_CARDS = ("Growth-rate map: does the roughness grow here?", "Runs: wear and what-if studies",
+               "Run list: compare the finished runs")
+"""Titles of the lower cards of the main area."""
+
+
+def lower_cards(contents) -> list:
+    """The lower cards of the main area (LOWER_CARDS), around ``contents`` (one Column each)."""
+    return [_card(content, title) for content, title in zip(contents, LOWER_CARDS)]
+
+
+def loading_hint():
+    """What stands in a lower card until its content is sent (a served page, just after its load)."""
+    return pn.pane.Markdown("Loading ...", css_classes=["corrcore-lower-loading"], sizing_mode="stretch_width")

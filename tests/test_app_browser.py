@@ -67,6 +67,11 @@ def test_page_loads_with_no_failed_or_external_request(browser_page):
     page.wait_for_selector("iframe.corrcore-viser", state="attached", timeout=90000)
     page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('receptance_now').data.f.length > 0",
                            timeout=90000)
+    # the lower cards' contents come once the page has loaded: their hints give way to them
+    page.get_by_text("Fastest growth on the map").first.wait_for(timeout=120000)
+    page.get_by_role("button", name="Run wear simulation").wait_for(timeout=60000)
+    page.get_by_text("No finished run yet").first.wait_for(timeout=60000)
+    assert page.locator(".corrcore-lower-loading").count() == 0
     time.sleep(2.0)                                   # let the viser client load its assets too
     page.screenshot(path=str(ARTIFACTS / "app-loaded.png"), full_page=True)
     external = [u for u in log["requests"] if not u.startswith(LOCAL)]
