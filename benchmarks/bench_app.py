@@ -1,5 +1,6 @@
 """App figures: how fast refusals and stops are, start to first render, slider-to-redraw latency in
-the browser, a warm page load, a preset's first build, a closed tab's wear run, Viser frame rate.
+the browser, a warm page load, a preset's first build (in the only tab, and in a second one just
+loaded while the first animates), a closed tab's wear run, Viser frame rate.
 
 Refusals and stops (no browser; the tests check that they happen, these figures how soon): the
 slowest refusal of the hostile-input tables of tests/test_hostile_inputs.py (command line and API),
@@ -200,6 +201,10 @@ def run():
             span, rec, worst = _latencies(page)
             yield "app: slider to redraw, Campbell speed line (3D paused, median)", span, "ms"
             yield "app: slider to redraw, receptance (3D paused, median)", rec, "ms"
+            _set_playing(page, True)
+            time.sleep(3.0)
+            yield ("app: ring first built (empty model cache), the only tab, 3D playing, choice to its Campbell "
+                   "drawn"), _first_build(page, "ring"), "s"
             warm, built = _warm_page_and_first_build(browser, server.url)
             yield "app: warm page load, request to first plot drawn (a second session)", warm, "s"
             yield "app: thin disc first built (empty model cache), choice to its Campbell drawn", built, "s"
@@ -224,15 +229,20 @@ def _warm_page_and_first_build(browser, url):
     page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     warm = time.perf_counter() - t0
     time.sleep(3.0)
-    before = page.evaluate(JS_LABELS)
-    t0 = time.perf_counter()
-    page.evaluate("() => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === 'Geometry');"
-                  " s.value = 'thin-disc'; }")
-    page.wait_for_function(f"() => ({JS_LABELS})() !== {before!r}", timeout=300000)
-    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
-    built = time.perf_counter() - t0
+    built = _first_build(page, "thin-disc")
     page.close()
     return warm, built
+
+
+def _first_build(page, geometry: str) -> float:
+    """s from choosing ``geometry`` in the page to its Campbell diagram drawn."""
+    before = page.evaluate(JS_LABELS)
+    t0 = time.perf_counter()
+    page.evaluate("(g) => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === 'Geometry');"
+                  " s.value = g; }", geometry)
+    page.wait_for_function(f"() => ({JS_LABELS})() !== {before!r}", timeout=300000)
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    return time.perf_counter() - t0
 
 
 def _viser_fps(seconds: float = 4.0) -> float:

@@ -12,10 +12,14 @@ LANES = {"wheelset": "wheelset", "track": "track", "growth": "growth", "growth_f
 """Lanes of a ThreadEngine (corrcore_app.engine): the wheelset (seconds to minutes when a model is built),
 the track (0.1 - 2 s) and the growth map (0.3 - 2 s; its kinds share one growth model, so one thread)
 each have a thread; the quick kinds (receptance, scene) share one, in order."""
-SLOW = ("wheelset",)
-"""Kinds that take seconds (a new model may be built): the status line names them while they run. The
-others take tens to hundreds of milliseconds: their plots follow as the results come, and the status
-line is not rewritten at every slider step (which would re-lay out the page in the browser each time)."""
+SLOW = ("wheelset", "track", "growth", "growth_fine")
+"""Kinds that take a second or more (a new model may be built; the track's Bloch integral 0.1 - 2 s; the
+growth map 0.3 - 2 s): the status line names them while they run, until their results are shown. They
+follow a change of the wheelset, damping or track, never a speed step. The others (the receptance, the
+3D scene, the growth at the operating point) follow the speed slider and take tens to hundreds of
+milliseconds: their plots follow as the results come, and the status line is not rewritten at every
+slider step (which would re-lay out the page in the browser each time: measured, the speed line's redraw
+went from 150 to 430 ms when a spinner followed every receptance)."""
 
 
 def slow_computing(computing: list) -> bool:

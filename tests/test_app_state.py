@@ -423,3 +423,23 @@ def test_scene_busy_follows_the_model_and_the_solid():
     assert scene_busy(["scene"], "thin-disc", "paper")          # the diagram is new, the solid not yet
     assert not scene_busy(["receptance", "scene"], "paper", "paper")    # a speed step: no message
     assert not scene_busy([], "paper", None)                    # no 3D view
+
+
+def test_the_status_line_says_computing_until_the_results_are_shown():
+    """A track change (0.1 - 2 s) and a growth map are named in the status line while they compute, until
+    their results are applied; a speed step's receptance (tens of ms) is not (corrcore_app/status.py)."""
+    from corrcore_app.status import status_markdown
+    engine = ManualEngine()
+    state = ExplorerState(engine=engine, show_growth=True).initialise()
+    engine.run_pending()
+    shown = state.status
+    assert status_markdown(state.status, state.computing) == shown and state.computing == []
+    state.pad_stiffness_MN_m = 1000.0
+    line = status_markdown(state.status, state.computing)
+    assert line.startswith("Computing: ") and "track receptance" in line and "growth-rate map" in line
+    before = state.track_curves
+    engine.run_pending()
+    assert state.track_curves is not before and status_markdown(state.status, state.computing) == shown
+    state.speed_kmh = 150.0
+    assert "receptance" in state.computing and status_markdown(state.status, state.computing) == shown
+    engine.run_pending()
