@@ -307,8 +307,8 @@ class CorrugationExplorer(pn.viewable.Viewer):
                                                run_list_card(self.state, self.compare_plots, buttons))):
                 column.objects = [content]
         # served: the lower cards' contents (a third of the page's models, the HoloViews maps among them) are
-        # built and sent once the page has loaded, after the results that were ready by then, so that the
-        # first plots come sooner (measured: the new session's document 1.2 - 1.6 s with them, 0.45 s
+        # built and sent once the page has loaded and its first results are on show (_once_idle), so that
+        # the first plots come sooner (measured: the new session's document 1.2 - 1.6 s with them, 0.45 s
         # without; the cards themselves are there from the start, styled by the template)
         if self._doc is not None:
             for column in lower:
@@ -361,12 +361,29 @@ class CorrugationExplorer(pn.viewable.Viewer):
             self._next_tick(callback)
 
     def _page_loaded(self) -> None:
-        with self._deliveries:                    # in order: what came early, the lower cards, what comes now
+        with self._deliveries:                    # in order: what came early, then what comes now
             self._loaded = True
-            early, self._early = self._early + self._after_load, []
-            self._after_load = []
+            early, self._early = self._early, []
             for callback in early:
                 self._next_tick(callback)
+        self._next_tick(self._once_idle)
+
+    def _once_idle(self) -> None:
+        """Build the parts of the page that wait for its load (page()) once the first results are on show
+        (or failed): none of their models is then changed in the ticks right after they are sent. (Panel
+        may write a tick's patch after the next tick's when the socket is busy; a source of the growth map
+        changed by the next tick's diagram then reached the browser before its definition: "reference
+        p1805 isn't known", in a fresh clone's first run.)"""
+        if self.state.busy:
+            def idle(event):
+                if not event.new:
+                    self.state.param.unwatch(watcher)
+                    self._next_tick(self._once_idle)
+            watcher = self.state.param.watch(idle, "busy")
+            return
+        parts, self._after_load = self._after_load, []
+        for build in parts:
+            build()
 
     def _next_tick(self, callback) -> None:
         if self._closed:

@@ -68,8 +68,7 @@ class ExplorerState(ExplorerInputs):
     show_3d = param.Boolean(False, precedence=-1, doc="compute the 3D scene (a view with a 3D panel sets it)")
     scene = param.ClassSelector(class_=SceneSpec, default=None, doc="the selected mode's waves at the speed")
     scene_mesh = param.ClassSelector(class_=SceneMesh, default=None, doc="the solid the scene animates")
-    scene_busy = param.Boolean(False, doc="the scene shows an older model than the one asked for "
-                                          "(corrcore_app.status.scene_busy)")
+    scene_busy = param.Boolean(False, doc="the scene shows an older model than asked for (status.scene_busy)")
     status = param.String("", doc="what the plots show (Markdown)")
     error = param.String("", doc="the last error ('' when the last inputs were good)")
     computing = param.List([], doc="kinds of background computation under way (keys of COMPUTING)")
@@ -134,9 +133,8 @@ class ExplorerState(ExplorerInputs):
     def _submit(self, kind: str, compute, apply, on_error=None) -> None:
         """compute() by the engine, then apply(result) here; a failure is reported (and on_error() called).
         Success clears the error unless another error came after this request. Nothing once closed.
-        The kind stays in ``computing`` until its result is applied (or reported), so that nothing says
-        "done" between the end of the computation and the plots showing it (the 3D view's busy label
-        went off and on again there); a request of the same kind made by ``apply`` keeps it on."""
+        The kind stays in ``computing`` until its result is applied or reported (unless ``apply`` asked
+        again): nothing says "done" before the plots show it (the 3D busy label went off and on there)."""
         if self.engine.closed:
             return
         errors_before = self._errors
@@ -173,8 +171,7 @@ class ExplorerState(ExplorerInputs):
 
     @param.depends("computing", "model_key", "scene_mesh", watch=True)
     def _scene_busy(self) -> None:
-        mesh = self.scene_mesh
-        self.scene_busy = scene_busy(self.computing, self.model_key, None if mesh is None else mesh.key)
+        self.scene_busy = scene_busy(self.computing, self.model_key, getattr(self.scene_mesh, "key", None))
 
     # -- wheelset -----------------------------------------------------------------------------------
     @param.depends("geometry", "uploaded", "model_kind", "stress_stiffening", watch=True)
@@ -426,8 +423,7 @@ class ExplorerState(ExplorerInputs):
 
     # -- runs ------------------------------------------------------------------------------------
     async def run_study(self, *events) -> list:
-        """The track what-if study of study_parameter around the current track (STUDY_FACTORS); a finished
-        study joins the run list."""
+        """The track what-if study of study_parameter around the track (STUDY_FACTORS), then in the run list."""
         base, parameter = self.track_inputs(), self.study_parameter
         results = await self.study.run(base, parameter, STUDY_FACTORS)
         self.engine.deliver(lambda: self.runs.add(study_record(self.runs.next_number(), base, parameter,
