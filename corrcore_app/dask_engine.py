@@ -63,40 +63,42 @@ def worker_count() -> int:
 
 def client():
     """The process-wide ``distributed.Client`` (module docstring), started on the first call (3 - 5 s
-    for the local cluster). Thread-safe; call it from a worker thread, never from the server's loop."""
-    global _client, _cluster
+    for the local cluster), with the build warm-up on its workers (corrcore_app/warm_up.py).
+    Thread-safe; call it from a worker thread, never from the server's loop."""
+    global _client
     with _lock:
         if _client is not None and _client.status in ("running", "connecting"):
             return _client
-        import dask
-        from distributed import Client
-
         from corrcore_app.warm_up import WarmUp
-        address = os.environ.get(SCHEDULER_VARIABLE) or None
-        if address is not None:
-            from corrcore.errors import InputError
-            from corrcore.sweeps.engine import CONNECT_TIMEOUT, check_scheduler_address
-            address = check_scheduler_address(address)
-            try:
-                _client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
-            except OSError as exc:
-                raise InputError(f"{SCHEDULER_VARIABLE} = {address!r}: no Dask scheduler answered within "
-                                 f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__}): start one with `dask scheduler` "
-                                 "or unset the variable for a local cluster") from None
-            _client.register_plugin(WarmUp())
-            return _client
-        from corrcore.sweeps.engine import local_cluster
-        from corrcore_app.builds import handover_folder
-        # the workers read and write the model cache the server reads (a private folder with the cache off)
-        environ = {"CORRCORE_CACHE_DIR": str(handover_folder())}
-        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0,
-                              "distributed.nanny.environ": environ}):
-            _cluster = local_cluster(worker_count())
-        _client = Client(_cluster, set_as_default=False)
+        _client = _connect()
         _client.register_plugin(WarmUp())
-        atexit.register(shutdown)       # scripts and notebooks; the server calls it at its exit
         return _client
 
+
+def _connect():
+    """A client of the cluster at SCHEDULER_VARIABLE, else of a new local cluster (kept in _cluster)."""
+    global _cluster
+    import dask
+    from distributed import Client
+    address = os.environ.get(SCHEDULER_VARIABLE) or None
+    if address is not None:
+        from corrcore.errors import InputError
+        from corrcore.sweeps.engine import CONNECT_TIMEOUT, check_scheduler_address
+        address = check_scheduler_address(address)
+        try:
+            return Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+        except OSError as exc:
+            raise InputError(f"{SCHEDULER_VARIABLE} = {address!r}: no Dask scheduler answered within "
+                             f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__}): start one with `dask scheduler` "
+                             "or unset the variable for a local cluster") from None
+    from corrcore.sweeps.engine import local_cluster
+    from corrcore_app.builds import handover_folder
+    # the workers read and write the model cache the server reads (a private folder with the cache off)
+    environ = {"CORRCORE_CACHE_DIR": str(handover_folder())}
+    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0, "distributed.nanny.environ": environ}):
+        _cluster = local_cluster(worker_count())
+    atexit.register(shutdown)       # scripts and notebooks; the server calls it at its exit
+    return Client(_cluster, set_as_default=False)
 
 
 def started():
