@@ -86,7 +86,6 @@ class ExplorerState(ExplorerInputs):
         self.engine = engine or Engine()
         self._started = False
         self._errors = 0                          # number of errors reported so far
-        self._requests: dict[str, int] = {}       # kind -> number of its newest request (_submit)
         super().__init__(**params)
         with param.edit_constant(self):
             self.study = TrackStudy(self.engine, SHARED_STUDIES if study_cache is None else study_cache,
@@ -138,7 +137,6 @@ class ExplorerState(ExplorerInputs):
         if self.engine.closed:
             return
         errors_before = self._errors
-        number = self._requests[kind] = self._requests.get(kind, 0) + 1
         self._mark(kind, True)
 
         def finish(value, error):
@@ -156,7 +154,7 @@ class ExplorerState(ExplorerInputs):
                 if on_error is not None:
                     on_error()
             finally:
-                if self._requests[kind] == number:
+                if kind not in self.engine.pending():      # unless apply asked again
                     self._mark(kind, False)
         self.engine.submit(kind, compute, finish)
 
