@@ -183,6 +183,7 @@ class WheelsetScene:
         with self._lock:
             geometry, spec, busy = self._pending_geometry, self._pending_spec, self._pending_busy
             self._pending_geometry = self._pending_spec = self._pending_busy = None
+        busy = busy if busy is not None and busy[0] != self.busy_text else None   # every scene update asks
         if busy is not None:
             self._show_busy(busy[0])
         if geometry is None and spec is None:
@@ -221,7 +222,6 @@ class WheelsetScene:
             self._handles.append((mesh, cloud, label))
         if self.busy_text:
             self._show_busy(self.busy_text)          # above the new solid
-        r, y = self._contact
         if self._marker is None:
             self._marker = scene.add_icosphere("/spin_marker", radius=0.035, color=(255, 127, 14))
         self._marker_offsets = offsets
