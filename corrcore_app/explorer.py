@@ -24,6 +24,7 @@ import threading
 import panel as pn
 import param
 
+from corrcore_app import browser_speedups
 from corrcore_app import compute as C
 from corrcore_app.compare_view import ComparePlots
 from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
@@ -63,6 +64,16 @@ def scene_caption(spec, busy: bool = False) -> str:
             "same time scale.")
 
 
+class HeldFloatSlider(pn.widgets.FloatSlider):
+    """A FloatSlider whose moves are processed under ``pn.io.hold``: what one speed step changes (lines,
+    readouts, the URL) reaches the browser as one patch and one repaint, not a message per change (a
+    served Panel widget event is processed unheld; measured: ten messages per step)."""
+
+    def _process_events(self, events: dict) -> None:
+        with pn.io.hold():
+            super()._process_events(events)
+
+
 class CorrugationExplorer(pn.viewable.Viewer):
     """Campbell diagram, receptances, track receptance, 3D modes and background runs of one state."""
 
@@ -80,6 +91,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self._session_started = False
         self._use_3d = viewer3d
         self._hub = None
+        self._url = None                           # the URL link (url_state.UrlLink), served
         if state is None:
             from corrcore_app.engine import ThreadEngine
             engine = ThreadEngine(self._deliver, LANES) if self._doc is not None else None
@@ -117,10 +129,13 @@ class CorrugationExplorer(pn.viewable.Viewer):
     def _show_speed(self) -> None:
         self.campbell.set_speed(self.state.speed_kmh)
 
-    @param.depends("state.excitation", "state.excitation_hz", watch=True, on_init=True)
-    def _show_excitation(self) -> None:
-        if self.state.excitation is not None:
+    @param.depends("state.excitation", watch=True, on_init=True)
+    def _show_excitation_line(self) -> None:
+        if self.state.excitation is not None:          # the wavelength's line: not resent at each speed step
             self.campbell.set_excitation(self.state.excitation)
+
+    @param.depends("state.excitation_hz", watch=True, on_init=True)
+    def _show_excitation(self) -> None:
         if self.state.excitation_hz is not None:
             self.receptance.set_excitation(self.state.excitation_hz)
             self.track.set_excitation(self.state.excitation_hz)
@@ -282,7 +297,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         """The served page (BootstrapTemplate, no font or CDN request): sent at once, filled as the
         state's background computations finish."""
         self._start_session()
-        speed = pn.widgets.FloatSlider.from_param(self.state.param.speed_kmh, sizing_mode="stretch_width")
+        speed = HeldFloatSlider.from_param(self.state.param.speed_kmh, sizing_mode="stretch_width")
         speed.jslink(self.campbell.speed, value="location")     # the speed line follows in the browser at once
         upload = pn.widgets.FileInput(accept=".json", sizing_mode="stretch_width", label="Upload geometry (JSON)")
         upload.param.watch(self._on_upload, "value")
@@ -329,16 +344,21 @@ class CorrugationExplorer(pn.viewable.Viewer):
                                              main=[pn.Column(*main, *lower_cards(lower), sizing_mode="stretch_width")])
 
     def _sync_url(self) -> None:
-        """The sidebar's inputs in the page's URL query, both ways: a link reopens the same view (values
-        the inputs refuse are reported and skipped)."""
+        """The sidebar's inputs in the page's URL query, both ways (corrcore_app.url_state): a link reopens
+        the same view (values the inputs refuse are reported and skipped); the URL follows the inputs
+        once they have settled."""
         if self._doc is None or pn.state.location is None:
             return
         from corrcore.errors import InputError
+        from corrcore_app.url_state import UrlLink
 
         def refused(values: dict) -> None:
             shown = ", ".join(f"{k} = {v!r}" for k, v in values.items())
             self.state.report(InputError(f"the link's {shown} is not valid here and was ignored"))
-        pn.state.location.sync(self.state, {name: name for name in SIDEBAR_INPUTS}, on_error=refused)
+
+        def later(callback, ms: int) -> None:
+            self._doc.add_timeout_callback(lambda: self._next_tick(callback), ms)
+        self._url = UrlLink(self.state, SIDEBAR_INPUTS, pn.state.location, later, refused)
 
     # -- the session --------------------------------------------------------------------------------
     def _start_session(self) -> None:
@@ -349,6 +369,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self._session_started = True
         self._doc.on_session_destroyed(self._session_closed)
         self._doc.on_event(ConnectionLost, self._connection_lost)
+        browser_speedups.install(self._doc)
         pn.state.onload(self._page_loaded)
 
     def _deliver(self, callback) -> None:
@@ -388,13 +409,14 @@ class CorrugationExplorer(pn.viewable.Viewer):
     def _next_tick(self, callback) -> None:
         if self._closed:
             return
+        from panel.io.document import hold
         from panel.io.state import set_curdoc
         doc = self._doc
 
         def run():
             if self._closed:
                 return
-            with set_curdoc(doc):
+            with set_curdoc(doc), hold(doc):        # what one result changes reaches the browser as one patch
                 try:
                     callback()
                 except Exception:

@@ -19,6 +19,7 @@ from holoviews import streams
 
 from corrcore_app import growth as G
 from corrcore_app.layout import readout_box
+from corrcore_app.plots import MOVING
 
 hv.extension("bokeh", logo=False)
 # Canvas, not HoloViews' default WebGL: every repaint of a WebGL plot copies its canvas into the page
@@ -105,7 +106,7 @@ class GrowthMapView:
                                                                   ("speed", "@x{0.0} km/h"),
                                                                   ("wavelength", "@y{0.00} cm")]))
         figure.scatter("x", "y", source=self.point, marker="circle", size=13, fill_alpha=0, line_color="lime",
-                       line_width=3)
+                       line_width=3, level=MOVING)
 
     def _show_branches(self, *events) -> None:
         lines, crossings = _branch_data(self.state.campbell)
@@ -119,11 +120,14 @@ class GrowthMapView:
             self._schedule(lambda: self.state.set_operating_point(x, y))
 
     def summary(self):
-        def text(result, here, speed, wavelength):
-            return G.growth_summary(result, here if here and here.get("speed_kmh") == speed
-                                    and here.get("wavelength_cm") == wavelength else None, speed, wavelength)
-        return pn.pane.Markdown(pn.bind(text, self.state.growth.param.result, self.state.growth.param.here,
-                                        self.state.param.speed_kmh, self.state.param.wavelength_cm),
+        """The readout at the operating point the growth there was computed at (``growth.here`` names it):
+        one update per speed step, when that growth arrives (a Markdown update costs the server's event
+        loop 6 - 7 ms; docs/limits.md, "Latency")."""
+        def text(result, here):
+            if here is None:
+                return G.growth_summary(result, None, self.state.speed_kmh, self.state.wavelength_cm)
+            return G.growth_summary(result, here, here["speed_kmh"], here["wavelength_cm"])
+        return pn.pane.Markdown(pn.bind(text, self.state.growth.param.result, self.state.growth.param.here),
                                 css_classes=["corrcore-growth-summary"], **readout_box(100))
 
     def panel(self):

@@ -13,6 +13,12 @@ from bokeh.plotting import figure
 
 from corrcore_app.compute import SPEED_RANGE_KMH
 
+# What a speed step moves (speed and excitation lines, the receptance at V, the growth map's operating
+# point) is drawn on the figures' overlay layer: BokehJS then repaints that layer alone and keeps the
+# rest (axes, grids, legends, the other curves) as painted. A figure's primary layer, its axes' labels
+# above all, took most of a step's paint (see docs/limits.md, "Latency").
+MOVING = "overlay"
+
 DIRECTION_COLORS = {"forward": "#d62728", "backward": "#1f77b4", "single": "#444444"}
 TOOLS = "pan,wheel_zoom,box_zoom,reset,save"
 
@@ -43,7 +49,8 @@ class CampbellPlot:
                             fill_color="white", line_color="black", line_width=2)
         fig.add_layout(LabelSet(x="speed_kmh", y="frequency_hz", text="name", source=self.crossings,
                                 x_offset=6, y_offset="dy", text_font_size="11px"))
-        self.speed = Span(location=0, dimension="height", line_color="#ff7f0e", line_width=2, name="campbell_speed")
+        self.speed = Span(location=0, dimension="height", line_color="#ff7f0e", line_width=2, name="campbell_speed",
+                          level=MOVING)
         fig.add_layout(self.speed)
         fig.add_tools(HoverTool(renderers=[self.branches], tooltips=[("mode", "@label"), ("n", "@harmonic"),
                                                                      ("f at rest", "@f0_hz{0.0} Hz")],
@@ -98,11 +105,11 @@ class ReceptancePlot:
         items = []
         for col, color, text in (("zz", "#1f77b4", "|Hzz|"), ("xz", "#d62728", "|Hxz|")):
             r_rest = fig.line("f", col, source=self.rest, line_color=color, line_dash="dotted", line_alpha=0.8)
-            r_now = fig.line("f", col, source=self.now, line_color=color, line_width=2)
+            r_now = fig.line("f", col, source=self.now, line_color=color, line_width=2, level=MOVING)
             items += [LegendItem(label=f"{text} at V", renderers=[r_now]),
                       LegendItem(label=f"{text} at rest", renderers=[r_rest])]
         self.excitation = Span(location=0, dimension="height", line_color="#2ca02c", line_dash="dashed",
-                               line_width=2, name="receptance_excitation")
+                               line_width=2, name="receptance_excitation", level=MOVING)
         fig.add_layout(self.excitation)
         fig.add_layout(Legend(items=items, location="bottom_right", click_policy="hide"))
         fig.add_tools(HoverTool(tooltips=[("f", "@f{0.0} Hz"), ("|Hzz|", "@zz{0.00e}"), ("|Hxz|", "@xz{0.00e}")],
@@ -130,7 +137,7 @@ class TrackPlot:
         a = fig.line("f", "midspan", source=self.source, line_color="#9467bd", line_width=2)
         b = fig.line("f", "sleeper", source=self.source, line_color="#8c564b", line_width=2, line_dash="dashed")
         self.excitation = Span(location=1, dimension="height", line_color="#2ca02c", line_dash="dashed",
-                               line_width=2, name="track_excitation")
+                               line_width=2, name="track_excitation", level=MOVING)
         fig.add_layout(self.excitation)
         fig.add_layout(Legend(items=[LegendItem(label="midspan", renderers=[a]),
                                      LegendItem(label="above sleeper", renderers=[b])], location="bottom_left"))

@@ -285,10 +285,10 @@ class ExplorerState(ExplorerInputs):
             if key != self.model_key:
                 return                               # of a model no longer on show
             now, rest = out
-            values = dict(receptance_now=now, receptance_inputs={**inputs, "speed_kmh": speed})
-            if rest is not None:
-                values["receptance_rest"] = rest
-            self.param.update(**values)
+            self.param.update(receptance_now=now, receptance_inputs={**inputs, "speed_kmh": speed},
+                              **({} if rest is None else {"receptance_rest": rest}))
+            if speed == self.speed_kmh:
+                self._request_growth_point()
         self._submit("receptance", compute, apply)
 
     # -- roughness and track ------------------------------------------------------------------------
@@ -357,8 +357,9 @@ class ExplorerState(ExplorerInputs):
         if self._started and self.show_growth:
             self.growth.request(self._growth_inputs(), self.speed_kmh, self.wavelength_cm)
 
-    @param.depends("speed_kmh", "wavelength_cm", watch=True)
+    @param.depends("wavelength_cm", watch=True)
     def _request_growth_point(self) -> None:
+        """The growth at the operating point; after a speed step, once the receptance is shown."""
         if self._started and self.show_growth:
             self.growth.request_point(self.speed_kmh, self.wavelength_cm)
 

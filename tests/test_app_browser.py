@@ -94,6 +94,44 @@ def test_speed_slider_updates_campbell_line_and_receptance(browser_page):
     print(f"slider to painted: speed line {t_span:.0f} ms, receptance {t_receptance:.0f} ms")
 
 
+JS_COUNT_PRIMARY_PAINTS = """() => { const P = Bokeh.require('models/plots/plot_canvas').PlotView.prototype;
+    if (!P.__counted) { const paint = P._paint_primary; P.__counted = true;
+      P._paint_primary = function(ctx) { window.__primary.push(this.model.name || this.model.id);
+                                         return paint.call(this, ctx); }; }
+    window.__primary = []; }"""
+
+
+def test_a_speed_step_is_few_patches_and_repaints_only_the_overlays(browser_page):
+    """What one speed step changes reaches the browser in a few held patches (it was ten messages), no
+    figure's primary layer (axes, grids, the curves that do not move) is repainted, the CSS lookups of
+    BokehJS are answered without a style recalculation (corrcore_app.browser_speedups), and the URL
+    follows once the slider has settled (corrcore_app.url_state), not within the step."""
+    page, log, server = browser_page
+    assert js(page, "() => window.__corrcore_speedups") is True
+    visual = "Bokeh.require('core/visuals/visual').VisualProperties.prototype"
+    assert js(page, f"() => {visual}._get_css_value('line-color')") == ""
+    cdp = page.context.new_cdp_session(page)
+    cdp.send("Network.enable")
+    frames = []
+    cdp.on("Network.webSocketFrameReceived", lambda e: frames.append(e["response"]["payloadData"]))
+    js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 140])                # settle at 140
+    time.sleep(1.5)
+    js(page, JS_COUNT_PRIMARY_PAINTS)
+    frames.clear()
+    search = js(page, "() => window.location.search")
+    t_span, t_receptance = js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 161])
+    assert t_receptance is not None
+    assert js(page, "() => window.location.search") == search          # not within the step
+    time.sleep(1.5)                                                   # the scene and growth point come too
+    patches = [f for f in frames if '"msgtype": "PATCH-DOC"' in f]
+    # the step's own changes, the receptance, the 3D scene's caption, the growth readout, the URL
+    print(f"one speed step: {len(patches)} patches")
+    assert 1 <= len(patches) <= 5, f"{len(patches)} patches for one step"
+    assert js(page, "() => window.__primary") == []
+    page.wait_for_function("() => window.location.search.includes('speed_kmh=161')", timeout=20000)
+    cdp.detach()
+
+
 def test_viser_canvas_is_present_and_animating(browser_page):
     page, log, server = browser_page
     frame = next(f for f in page.frames if f":{viser_port_of(page)}" in f.url)

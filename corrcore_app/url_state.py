@@ -1,0 +1,92 @@
+"""The sidebar's inputs in the page's URL query, both ways, so that a link reopens the same view.
+
+Panel's ``Location.sync`` keeps a Parameterized and the query in step. It is given here a loose copy
+of the state's inputs (:class:`UrlLink`): the same names and types, without bounds or choices, so
+that the state stays the one that validates (a link's invalid value is reported and skipped, input by
+input). The state's changes reach the copy, and so the query, once they have settled for
+``URL_DELAY_MS``: a drag of the speed slider is one history entry, not one per step, and the steps do
+not each pay a round trip of the URL (the browser reports every new query back to the server).
+Measured on the served page: 20 - 60 ms of a step's 200 - 280 ms slider-to-redraw time
+(docs/limits.md, "Latency"). No Panel import here: the location and the timer are handed in.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+
+import param
+
+URL_DELAY_MS = 400
+"""How long (ms) the inputs stay still before the URL follows them."""
+
+
+def loose(parameter: param.Parameter) -> param.Parameter:
+    """A parameter of ``parameter``'s value type with no bounds or choices (None allowed)."""
+    default = parameter.default
+    if isinstance(parameter, param.Boolean):
+        return param.Boolean(default, allow_None=True)
+    if isinstance(parameter, param.Integer):
+        return param.Integer(default, allow_None=True)
+    if isinstance(parameter, param.Number):
+        return param.Number(default, allow_None=True)
+    return param.String(None if default is None else str(default), allow_None=True)
+
+
+class UrlLink:
+    """``names`` of ``state`` in the query of ``location`` (a Panel Location): the link's values go to
+    the state now (those it refuses to ``refused(values)``, and the query is then rewritten), later
+    changes of the query at once; the state's changes to the query ``URL_DELAY_MS`` after the last.
+    ``later(callback, ms)`` runs ``callback`` after ``ms`` (the session's timer)."""
+
+    def __init__(self, state: param.Parameterized, names: Iterable[str], location,
+                 later: Callable[[Callable[[], None], int], None], refused: Callable[[dict], None],
+                 delay_ms: int = URL_DELAY_MS):
+        self.state, self.names, self.delay_ms = state, list(names), delay_ms
+        self._later, self._refused = later, refused
+        self._writing = False
+        self._pending = False          # a write of the state's values is scheduled
+        self._changes = 0              # state changes since that write was scheduled
+        cls = type("UrlInputs", (param.Parameterized,), {n: loose(state.param[n]) for n in self.names})
+        self.query = cls(**{n: getattr(state, n) for n in self.names})
+        self.query.param.watch(self._to_state, self.names)
+        location.sync(self.query, {n: n for n in self.names}, on_error=refused)
+        state.param.watch(self._from_state, self.names)
+
+    def _to_state(self, *events) -> None:
+        """The query changed (the link, the browser's history): the state follows, input by input."""
+        if self._writing:
+            return
+        bad = {}
+        for name in self.names:                     # in order: the geometry before the speed it bounds
+            event = next((e for e in events if e.name == name), None)
+            if event is None:
+                continue
+            try:
+                self.state.param.update({name: event.new})
+            except Exception:
+                bad[name] = event.new
+        if bad:
+            self._refused(bad)
+            self._write()                           # the query shows what the state took
+
+    def _from_state(self, *events) -> None:
+        self._changes += 1
+        if not self._pending:
+            self._pending = True
+            self._later(self._settled, self.delay_ms)
+
+    def _settled(self) -> None:
+        """``delay_ms`` after a change: write the state if nothing changed since, else wait again."""
+        if self._changes > 1:
+            self._changes = 1
+            self._later(self._settled, self.delay_ms)
+            return
+        self._pending, self._changes = False, 0
+        self._write()
+
+    def _write(self) -> None:
+        self._writing = True
+        try:
+            self.query.param.update({n: getattr(self.state, n) for n in self.names})
+        finally:
+            self._writing = False

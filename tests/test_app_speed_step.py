@@ -1,0 +1,95 @@
+"""What keeps a speed step light (docs/limits.md, "Latency"), checked on the state and the figures
+without a browser; tests/test_app_browser.py checks the served page (patches, repaints, the URL).
+
+- What moves with the speed is on the figures' overlay layer, so BokehJS repaints that layer alone.
+- The app sets no ``--bk-*`` CSS property: corrcore_app.browser_speedups answers BokehJS's lookups of
+  them with "" (exact only while this holds).
+- The growth at the operating point is asked once the step's receptance is shown, not beside it.
+- The growth readout changes once per step, when that growth arrives, and names its own point.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import types
+
+import panel as pn
+from bokeh.plotting import figure
+
+from corrcore_app.engine import ManualEngine
+from corrcore_app.explorer import CorrugationExplorer
+from corrcore_app.growth_view import GrowthMapView
+from corrcore_app.plots import MOVING, CampbellPlot, ReceptancePlot, TrackPlot
+from corrcore_app.state import ExplorerState
+
+APP = pathlib.Path(__file__).resolve().parent.parent
+
+
+def test_what_moves_with_the_speed_is_on_the_overlay_layer():
+    campbell, receptance, track = CampbellPlot(), ReceptancePlot(), TrackPlot()
+    assert MOVING == "overlay"
+    assert campbell.speed.level == receptance.excitation.level == track.excitation.level == MOVING
+    now = [r for r in receptance.figure.renderers if getattr(r, "data_source", None) is receptance.now]
+    rest = [r for r in receptance.figure.renderers if getattr(r, "data_source", None) is receptance.rest]
+    assert len(now) == 2 and all(r.level == MOVING for r in now)
+    assert len(rest) == 2 and all(r.level == "glyph" for r in rest)          # painted once per model
+    view = GrowthMapView(ExplorerState())
+    plot = types.SimpleNamespace(state=figure())              # what the HoloViews hook is handed
+    view._draw_glyphs(plot, None)
+    points = [r for r in plot.state.renderers if getattr(r, "data_source", None) is view.point]
+    assert len(points) == 1 and points[0].level == MOVING
+
+
+def test_the_app_sets_no_bokeh_css_property():
+    sources = [*(APP / "corrcore_app").glob("*.py"), *(APP / "app").glob("*.py")]
+    offenders = [p.name for p in sources if "--bk-" in p.read_text()]
+    assert offenders == ["browser_speedups.py"]              # which names it in its docstring only
+    text = (APP / "corrcore_app" / "browser_speedups.py").read_text()
+    assert "--bk-" not in text.split('JS = r"""', 1)[1]
+
+
+def test_the_growth_point_waits_for_the_steps_receptance(paper_model):
+    engine = ManualEngine()
+    state = ExplorerState(engine=engine, show_growth=True).initialise()
+    engine.run_pending()
+    assert state.growth.here["speed_kmh"] == state.speed_kmh
+    state.speed_kmh = 163.0
+    kinds = [kind for kind in ("receptance", "growth_point") if kind in engine.pending()]
+    assert kinds == ["receptance"]
+    engine.run_pending()
+    assert state.receptance_inputs["speed_kmh"] == 163.0 and state.growth.here["speed_kmh"] == 163.0
+
+
+def test_the_growth_readout_changes_once_per_step_and_names_its_point(paper_model):
+    engine = ManualEngine()
+    state = ExplorerState(engine=engine, show_growth=True)
+    view = GrowthMapView(state)
+    pane = view.summary()
+    state.initialise()
+    engine.run_pending()
+    texts = []
+    pane.param.watch(lambda e: texts.append(e.new), "object")
+    state.speed_kmh = 163.0
+    assert texts == []                                   # the step itself changes nothing here
+    engine.run_pending()
+    assert len(texts) == 1 and "At 163 km/h" in pane.object
+
+
+def test_a_served_step_is_held_into_one_patch():
+    """The speed slider processes its browser events under pn.io.hold (explorer.HeldFloatSlider)."""
+    from corrcore_app.explorer import HeldFloatSlider
+    assert issubclass(HeldFloatSlider, pn.widgets.FloatSlider)
+    held = []
+    original = pn.io.hold
+
+    def spy(*args, **kwargs):
+        held.append(True)
+        return original(*args, **kwargs)
+    view = CorrugationExplorer(state=ExplorerState(), viewer3d=False)
+    slider = HeldFloatSlider.from_param(view.state.param.speed_kmh)
+    pn.io.hold = spy
+    try:
+        slider._process_events({"value": 150.0})
+    finally:
+        pn.io.hold = original
+    assert held and view.state.speed_kmh == 150.0
