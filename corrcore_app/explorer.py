@@ -23,6 +23,7 @@ import threading
 
 import panel as pn
 import param
+from bokeh.models import CustomJS
 
 from corrcore_app import browser_speedups
 from corrcore_app import compute as C
@@ -45,6 +46,15 @@ from corrcore_app.status import LANES, SCENE_BUSY, SCENE_BUSY_LABEL, slow_comput
 from corrcore_app.viewer3d import DISPLAY_HZ
 
 log = logging.getLogger(__name__)
+
+FIRST_DRAWN = "corrcore-first-drawn"
+FIRST_DRAWN_WAIT_MS = 30000
+FIRST_DRAWN_JS = f"""
+if (cb_obj.data.f.length > 0 && !cb_obj.tags.includes("{FIRST_DRAWN}"))
+  requestAnimationFrame(() => requestAnimationFrame(() => {{
+    if (!cb_obj.tags.includes("{FIRST_DRAWN}")) cb_obj.tags = [...cb_obj.tags, "{FIRST_DRAWN}"];
+  }}));
+"""
 
 
 def _served_document():
@@ -329,6 +339,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
             for column in lower:
                 column.objects = [loading_hint()]
             self._after_load.append(fill_lower)
+            self._when_first_drawn(self._once_idle)
         else:
             fill_lower()
         self._sync_url()
@@ -387,7 +398,27 @@ class CorrugationExplorer(pn.viewable.Viewer):
             early, self._early = self._early, []
             for callback in early:
                 self._next_tick(callback)
-        self._next_tick(self._once_idle)
+
+    def _when_first_drawn(self, callback) -> None:
+        """``callback()`` once the browser has drawn the first receptance (two animation frames after its
+        data came), or FIRST_DRAWN_WAIT_MS after the page asked for it if that never comes (an error).
+        The browser says so by tagging the receptance's source. The server cannot know when the page has
+        drawn: the lower cards, sent as soon as the first results were, reached a loaded browser before
+        it had drawn them and held the first plots up by 3 - 7 s (measured on a second tab)."""
+        source = self.receptance.now
+        source.js_on_change("data", CustomJS(code=FIRST_DRAWN_JS))
+        done = []
+
+        def first() -> None:
+            if not done:
+                done.append(True)
+                self._next_tick(callback)
+
+        def tagged(attr, old, new) -> None:
+            if FIRST_DRAWN in new:
+                first()
+        source.on_change("tags", tagged)
+        self._doc.add_timeout_callback(first, FIRST_DRAWN_WAIT_MS)
 
     def _once_idle(self) -> None:
         """Build the parts of the page that wait for its load (page()) once the first results are on show

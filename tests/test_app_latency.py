@@ -1,11 +1,14 @@
-"""What keeps a speed step light (docs/limits.md, "Latency"), checked on the state and the figures
-without a browser; tests/test_app_browser.py checks the served page (patches, repaints, the URL).
+"""What keeps the page quick (docs/limits.md, "Latency"), checked on the state, the view and the
+figures without a browser; tests/test_app_browser.py checks the served page (patches, repaints, the
+URL, the lower cards after the first plots).
 
 - What moves with the speed is on the figures' overlay layer, so BokehJS repaints that layer alone.
 - The app sets no ``--bk-*`` CSS property: corrcore_app.browser_speedups answers BokehJS's lookups of
   them with "" (exact only while this holds).
 - The growth at the operating point is asked once the step's receptance is shown, not beside it.
 - The growth readout changes once per step, when that growth arrives, and names its own point.
+- The page's lower cards are built once the browser says it has drawn the first receptance (or after
+  a time limit, if it never does), once.
 """
 
 from __future__ import annotations
@@ -93,3 +96,22 @@ def test_a_served_step_is_held_into_one_patch():
     finally:
         pn.io.hold = original
     assert held and view.state.speed_kmh == 150.0
+
+
+def test_the_lower_cards_wait_for_the_browser_to_draw_the_first_receptance():
+    from bokeh.document import Document
+
+    from corrcore_app.explorer import FIRST_DRAWN, FIRST_DRAWN_WAIT_MS
+    view = CorrugationExplorer(state=ExplorerState(), viewer3d=False)
+    view._doc = Document()
+    view._next_tick = lambda callback: callback()             # the session's next tick, at once
+    runs = []
+    view._when_first_drawn(lambda: runs.append(True))
+    timeouts = [cb for cb in view._doc.session_callbacks]
+    assert len(timeouts) == 1 and timeouts[0].timeout == FIRST_DRAWN_WAIT_MS
+    view.receptance.now.tags = ["other"]
+    assert runs == []
+    view.receptance.now.tags = ["other", FIRST_DRAWN]          # what the page's CustomJS sets
+    assert runs == [True]
+    timeouts[0].callback()                                     # the time limit later: nothing more
+    assert runs == [True]
