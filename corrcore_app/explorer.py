@@ -23,7 +23,6 @@ import threading
 
 import panel as pn
 import param
-from bokeh.models import CustomJS
 
 from corrcore_app import browser_speedups
 from corrcore_app import compute as C
@@ -41,21 +40,12 @@ from corrcore_app.layout import (
     sidebar,
 )
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
+from corrcore_app.served_page import HeldFloatSlider, when_first_drawn
 from corrcore_app.state import ExplorerState
 from corrcore_app.status import LANES, SCENE_BUSY, SCENE_BUSY_LABEL, slow_computing, status_markdown
 from corrcore_app.viewer3d import DISPLAY_HZ
 
 log = logging.getLogger(__name__)
-
-FIRST_DRAWN = "corrcore-first-drawn"
-FIRST_DRAWN_WAIT_MS = 30000
-FIRST_DRAWN_JS = f"""
-if (cb_obj.data.f.length > 0 && !cb_obj.tags.includes("{FIRST_DRAWN}"))
-  requestAnimationFrame(() => requestAnimationFrame(() => {{
-    if (!cb_obj.tags.includes("{FIRST_DRAWN}")) cb_obj.tags = [...cb_obj.tags, "{FIRST_DRAWN}"];
-  }}));
-"""
-
 
 def _served_document():
     """The session's Bokeh document when running in a Panel server session, else None."""
@@ -72,16 +62,6 @@ def scene_caption(spec, busy: bool = False) -> str:
     return head + (f"{spec.caption}. Seen from the fixed frame, slowed down so the wave does {DISPLAY_HZ:g} cycle per "
             f"second; the orange ball is a point of the wheel, turning at the spin {spec.spin:.1f} rad/s on the "
             "same time scale.")
-
-
-class HeldFloatSlider(pn.widgets.FloatSlider):
-    """A FloatSlider whose moves are processed under ``pn.io.hold``: what one speed step changes (lines,
-    readouts, the URL) reaches the browser as one patch and one repaint, not a message per change (a
-    served Panel widget event is processed unheld; measured: ten messages per step)."""
-
-    def _process_events(self, events: dict) -> None:
-        with pn.io.hold():
-            super()._process_events(events)
 
 
 class CorrugationExplorer(pn.viewable.Viewer):
@@ -339,7 +319,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
             for column in lower:
                 column.objects = [loading_hint()]
             self._after_load.append(fill_lower)
-            self._when_first_drawn(self._once_idle)
+            when_first_drawn(self._doc, self.receptance.now, lambda: self._next_tick(self._once_idle))
         else:
             fill_lower()
         self._sync_url()
@@ -399,33 +379,13 @@ class CorrugationExplorer(pn.viewable.Viewer):
             for callback in early:
                 self._next_tick(callback)
 
-    def _when_first_drawn(self, callback) -> None:
-        """``callback()`` once the browser has drawn the first receptance (two animation frames after its
-        data came), or FIRST_DRAWN_WAIT_MS after the page asked for it if that never comes (an error).
-        The browser says so by tagging the receptance's source. The server cannot know when the page has
-        drawn: the lower cards, sent as soon as the first results were, reached a loaded browser before
-        it had drawn them and held the first plots up by 3 - 7 s (measured on a second tab)."""
-        source = self.receptance.now
-        source.js_on_change("data", CustomJS(code=FIRST_DRAWN_JS))
-        done = []
-
-        def first() -> None:
-            if not done:
-                done.append(True)
-                self._next_tick(callback)
-
-        def tagged(attr, old, new) -> None:
-            if FIRST_DRAWN in new:
-                first()
-        source.on_change("tags", tagged)
-        self._doc.add_timeout_callback(first, FIRST_DRAWN_WAIT_MS)
-
     def _once_idle(self) -> None:
-        """Build the parts of the page that wait for its load (page()) once the first results are on show
-        (or failed): none of their models is then changed in the ticks right after they are sent. (Panel
-        may write a tick's patch after the next tick's when the socket is busy; a source of the growth map
-        changed by the next tick's diagram then reached the browser before its definition: "reference
-        p1805 isn't known", in a fresh clone's first run.)"""
+        """Build the parts of the page that wait for its load (page()) once it has drawn the first
+        receptance (served_page.when_first_drawn) and the state is idle: none of their models is then
+        changed in the ticks right after they are sent. (Panel may write a tick's patch after the next
+        tick's when the socket is busy; a source of the growth map changed by the next tick's diagram
+        then reached the browser before its definition: "reference p1805 isn't known", in a fresh
+        clone's first run.)"""
         if self.state.busy:
             def idle(event):
                 if not event.new:

@@ -79,8 +79,8 @@ def test_the_growth_readout_changes_once_per_step_and_names_its_point(paper_mode
 
 
 def test_a_served_step_is_held_into_one_patch():
-    """The speed slider processes its browser events under pn.io.hold (explorer.HeldFloatSlider)."""
-    from corrcore_app.explorer import HeldFloatSlider
+    """The speed slider processes its browser events under pn.io.hold (served_page.HeldFloatSlider)."""
+    from corrcore_app.served_page import HeldFloatSlider
     assert issubclass(HeldFloatSlider, pn.widgets.FloatSlider)
     held = []
     original = pn.io.hold
@@ -100,18 +100,17 @@ def test_a_served_step_is_held_into_one_patch():
 
 def test_the_lower_cards_wait_for_the_browser_to_draw_the_first_receptance():
     from bokeh.document import Document
+    from bokeh.models import ColumnDataSource
 
-    from corrcore_app.explorer import FIRST_DRAWN, FIRST_DRAWN_WAIT_MS
-    view = CorrugationExplorer(state=ExplorerState(), viewer3d=False)
-    view._doc = Document()
-    view._next_tick = lambda callback: callback()             # the session's next tick, at once
-    runs = []
-    view._when_first_drawn(lambda: runs.append(True))
-    timeouts = [cb for cb in view._doc.session_callbacks]
+    from corrcore_app.served_page import FIRST_DRAWN, FIRST_DRAWN_WAIT_MS, when_first_drawn
+    doc, source, runs = Document(), ColumnDataSource(dict(f=[])), []
+    when_first_drawn(doc, source, lambda: runs.append(True))
+    timeouts = list(doc.session_callbacks)
     assert len(timeouts) == 1 and timeouts[0].timeout == FIRST_DRAWN_WAIT_MS
-    view.receptance.now.tags = ["other"]
+    assert source.js_property_callbacks["change:data"]
+    source.tags = ["other"]
     assert runs == []
-    view.receptance.now.tags = ["other", FIRST_DRAWN]          # what the page's CustomJS sets
+    source.tags = ["other", FIRST_DRAWN]                       # what the page's CustomJS sets
     assert runs == [True]
     timeouts[0].callback()                                     # the time limit later: nothing more
     assert runs == [True]
