@@ -21,7 +21,7 @@ if (cb_obj.data.f.length > 0 && !cb_obj.tags.includes("{FIRST_DRAWN}"))
 
 class HeldFloatSlider(pn.widgets.FloatSlider):
     """A FloatSlider whose moves are processed under ``pn.io.hold``: what one speed step changes (lines,
-    readouts, the URL) reaches the browser as one patch and one repaint, not a message per change (a
+    markers, readouts) reaches the browser as one patch and one repaint, not a message per change (a
     served Panel widget event is processed unheld; measured: ten messages per step)."""
 
     def _process_events(self, events: dict) -> None:
