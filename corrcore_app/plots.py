@@ -13,10 +13,11 @@ from bokeh.plotting import figure
 
 from corrcore_app.compute import SPEED_RANGE_KMH
 
-# What a speed step moves (speed and excitation lines, the receptance at V, the growth map's operating
-# point) is drawn on the figures' overlay layer: BokehJS then repaints that layer alone and keeps the
-# rest (axes, grids, legends, the other curves) as painted. A figure's primary layer, its axes' labels
-# above all, took most of a step's paint (see docs/limits.md, "Latency").
+# What a speed step moves (the speed and excitation lines, the growth map's operating point) is drawn
+# on the figures' overlay layer: BokehJS then repaints that layer alone and keeps the rest (axes, grids,
+# legends, curves) as painted. A figure's primary layer, its axes' labels above all, took most of a
+# step's paint (see docs/limits.md, "Latency"). Only the receptance figure, whose curves at V change,
+# repaints its primary layer in a step.
 MOVING = "overlay"
 
 DIRECTION_COLORS = {"forward": "#d62728", "backward": "#1f77b4", "single": "#444444"}
@@ -105,7 +106,9 @@ class ReceptancePlot:
         items = []
         for col, color, text in (("zz", "#1f77b4", "|Hzz|"), ("xz", "#d62728", "|Hxz|")):
             r_rest = fig.line("f", col, source=self.rest, line_color=color, line_dash="dotted", line_alpha=0.8)
-            r_now = fig.line("f", col, source=self.now, line_color=color, line_width=2, level=MOVING)
+            # the curves at V stay on the primary layer: an overlay is not clipped to the frame (a
+            # resonance's dip then crossed the axis) and would be drawn over the legend
+            r_now = fig.line("f", col, source=self.now, line_color=color, line_width=2)
             items += [LegendItem(label=f"{text} at V", renderers=[r_now]),
                       LegendItem(label=f"{text} at rest", renderers=[r_rest])]
         self.excitation = Span(location=0, dimension="height", line_color="#2ca02c", line_dash="dashed",

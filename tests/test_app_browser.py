@@ -105,7 +105,7 @@ JS_COUNT_PRIMARY_PAINTS = """() => { const P = Bokeh.require('models/plots/plot_
 
 def test_a_speed_step_is_few_patches_and_repaints_only_the_overlays(browser_page):
     """What one speed step changes reaches the browser in a few held patches (it was ten messages), no
-    figure's primary layer (axes, grids, the curves that do not move) is repainted, the CSS lookups of
+    figure's primary layer (axes, grids, curves) is repainted but the receptance's, the CSS lookups of
     BokehJS are answered without a style recalculation (corrcore_app.browser_speedups), and the URL
     follows once the slider has settled (corrcore_app.url_state), not within the step."""
     page, log, server = browser_page
@@ -129,7 +129,7 @@ def test_a_speed_step_is_few_patches_and_repaints_only_the_overlays(browser_page
     # the step's own changes, the receptance, the 3D scene's caption, the growth readout, the URL
     print(f"one speed step: {len(patches)} patches")
     assert 1 <= len(patches) <= 5, f"{len(patches)} patches for one step"
-    assert js(page, "() => window.__primary") == []
+    assert set(js(page, "() => window.__primary")) == {"receptance_figure"}     # its curves at V, only
     page.wait_for_function("() => window.location.search.includes('speed_kmh=161')", timeout=20000)
     cdp.detach()
 

@@ -2,7 +2,8 @@
 figures without a browser; tests/test_app_browser.py checks the served page (patches, repaints, the
 URL, the lower cards after the first plots).
 
-- What moves with the speed is on the figures' overlay layer, so BokehJS repaints that layer alone.
+- The lines and the point that move with the speed are on the figures' overlay layer, so BokehJS
+  repaints that layer alone.
 - The app sets no ``--bk-*`` CSS property: corrcore_app.browser_speedups answers BokehJS's lookups of
   them with "" (exact only while this holds).
 - The growth at the operating point is asked once the step's receptance is shown, not beside it.
@@ -32,10 +33,10 @@ def test_what_moves_with_the_speed_is_on_the_overlay_layer():
     campbell, receptance, track = CampbellPlot(), ReceptancePlot(), TrackPlot()
     assert MOVING == "overlay"
     assert campbell.speed.level == receptance.excitation.level == track.excitation.level == MOVING
-    now = [r for r in receptance.figure.renderers if getattr(r, "data_source", None) is receptance.now]
-    rest = [r for r in receptance.figure.renderers if getattr(r, "data_source", None) is receptance.rest]
-    assert len(now) == 2 and all(r.level == MOVING for r in now)
-    assert len(rest) == 2 and all(r.level == "glyph" for r in rest)          # painted once per model
+    # the curves stay on the primary layer: an overlay is not clipped to the frame, and covers the legend
+    curves = [r for r in receptance.figure.renderers if getattr(r, "data_source", None) in (receptance.now,
+                                                                                          receptance.rest)]
+    assert len(curves) == 4 and all(r.level == "glyph" for r in curves)
     view = GrowthMapView(ExplorerState())
     plot = types.SimpleNamespace(state=figure())              # what the HoloViews hook is handed
     view._draw_glyphs(plot, None)
