@@ -346,10 +346,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         def refused(values: dict) -> None:
             shown = ", ".join(f"{k} = {v!r}" for k, v in values.items())
             self.state.report(InputError(f"the link's {shown} is not valid here and was ignored"))
-
-        def later(callback, ms: int) -> None:
-            self._doc.add_timeout_callback(lambda: self._next_tick(callback), ms)
-        self._url = UrlLink(self.state, SIDEBAR_INPUTS, pn.state.location, later, refused)
+        self._url = UrlLink(self.state, SIDEBAR_INPUTS, pn.state.location, self._next_tick, refused)
 
     # -- the session --------------------------------------------------------------------------------
     def _start_session(self) -> None:
@@ -397,7 +394,9 @@ class CorrugationExplorer(pn.viewable.Viewer):
         for build in parts:
             build()
 
-    def _next_tick(self, callback) -> None:
+    def _next_tick(self, callback, delay_ms: int | None = None) -> None:
+        """``callback()`` on the session's next tick (or ``delay_ms`` later), with the session's document
+        current and its changes held into one patch; nothing once the session has ended."""
         if self._closed:
             return
         from panel.io.document import hold
@@ -413,7 +412,10 @@ class CorrugationExplorer(pn.viewable.Viewer):
                 except Exception:
                     log.exception("updating the Corrugation Explorer page failed")
         try:
-            doc.add_next_tick_callback(run)
+            if delay_ms is None:
+                doc.add_next_tick_callback(run)
+            else:
+                doc.add_timeout_callback(run, delay_ms)
         except Exception:
             if not self._closed:       # the document went away under us only if the session ended
                 raise

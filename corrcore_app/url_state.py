@@ -44,8 +44,7 @@ class UrlLink:
         self.state, self.names, self.delay_ms = state, list(names), delay_ms
         self._later, self._refused = later, refused
         self._writing = False
-        self._pending = False          # a write of the state's values is scheduled
-        self._changes = 0              # state changes since that write was scheduled
+        self._changes = 0              # state changes since a write was scheduled (0: none scheduled)
         cls = type("UrlInputs", (param.Parameterized,), {n: loose(state.param[n]) for n in self.names})
         self.query = cls(**{n: getattr(state, n) for n in self.names})
         self.query.param.watch(self._to_state, self.names)
@@ -56,23 +55,19 @@ class UrlLink:
         """The query changed (the link, the browser's history): the state follows, input by input."""
         if self._writing:
             return
-        bad = {}
-        for name in self.names:                     # in order: the geometry before the speed it bounds
-            event = next((e for e in events if e.name == name), None)
-            if event is None:
-                continue
+        new, bad = {e.name: e.new for e in events}, {}
+        for name in (n for n in self.names if n in new):   # in order: the geometry before the speed it bounds
             try:
-                self.state.param.update({name: event.new})
+                self.state.param.update({name: new[name]})
             except Exception:
-                bad[name] = event.new
+                bad[name] = new[name]
         if bad:
             self._refused(bad)
             self._write()                           # the query shows what the state took
 
     def _from_state(self, *events) -> None:
         self._changes += 1
-        if not self._pending:
-            self._pending = True
+        if self._changes == 1:
             self._later(self._settled, self.delay_ms)
 
     def _settled(self) -> None:
@@ -81,7 +76,7 @@ class UrlLink:
             self._changes = 1
             self._later(self._settled, self.delay_ms)
             return
-        self._pending, self._changes = False, 0
+        self._changes = 0
         self._write()
 
     def _write(self) -> None:
