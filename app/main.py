@@ -6,4 +6,7 @@ import panel as pn
 from corrcore_app import create_app
 
 pn.extension(notifications=True)
-create_app().page().servable(title="Corrugation Explorer")
+# the document's model graph recomputed once, not once per root the template adds (0.2 s of the event loop
+# for every new session: docs/limits.md, "Latency")
+with pn.state.curdoc.models.freeze():
+    create_app().page().servable(title="Corrugation Explorer")

@@ -41,6 +41,8 @@ from _app_server import (  # noqa: E402
 
 READY = ("() => window.Bokeh && Bokeh.documents.length > 0 && Bokeh.documents[0].get_model_by_name('receptance_now')"
          " && Bokeh.documents[0].get_model_by_name('receptance_now').data.f.length > 0")
+BUILT = "() => document.querySelectorAll('.corrcore-lower-loading').length === 0"
+"""The whole page is built: no card still shows its "Loading ..." hint (the page's later parts)."""
 SPEEDS = (120, 150, 180, 210, 240, 90, 60)
 
 
@@ -189,8 +191,10 @@ def run():
             page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
             yield ("app: first page request to first render, empty model cache (the paper wheelset built first)",
                    time.perf_counter() - t0, "s")
-            # attached: a loaded headless Chromium builds the lower cards 10 - 35 s after the first plots
+            # the slider is timed on the whole page: its later parts (the 3D view, the lower cards) come
+            # after the first plots, and a loaded headless Chromium builds them 10 - 35 s later
             page.wait_for_selector("iframe.corrcore-viser", state="attached", timeout=180000)
+            page.wait_for_function(BUILT, timeout=180000)
             time.sleep(3.0)
             span, rec, worst = _latencies(page)
             yield "app: slider to redraw, Campbell speed line (3D playing, median)", span, "ms"
@@ -205,8 +209,9 @@ def run():
             time.sleep(3.0)
             yield ("app: ring first built (empty model cache), the only tab, 3D playing, choice to its Campbell "
                    "drawn"), _first_build(page, "ring"), "s"
-            warm, built = _warm_page_and_first_build(browser, server.url)
+            warm, whole, built = _warm_page_and_first_build(browser, server.url)
             yield "app: warm page load, request to first plot drawn (a second session)", warm, "s"
+            yield "app: warm page load, request to the whole page built (a second session)", whole, "s"
             yield "app: thin disc first built (empty model cache), choice to its Campbell drawn", built, "s"
             browser.close()
     finally:
@@ -220,18 +225,20 @@ JS_LABELS = "() => Bokeh.documents[0].get_model_by_name('campbell_lines').data.l
 
 
 def _warm_page_and_first_build(browser, url):
-    """(s from a second session's page request to its first plot drawn, s from choosing the thin disc,
-    not yet in the model cache, to its Campbell diagram drawn)."""
+    """(s from a second session's page request to its first plot drawn, to its last card built, s from
+    choosing the thin disc, not yet in the model cache, to its Campbell diagram drawn)."""
     page = browser.new_page(viewport={"width": 1500, "height": 1300})
     t0 = time.perf_counter()
     page.goto(url)
     page.wait_for_function(READY, timeout=120000)
     page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     warm = time.perf_counter() - t0
+    page.wait_for_function(BUILT, timeout=180000)
+    whole = time.perf_counter() - t0
     time.sleep(3.0)
     built = _first_build(page, "thin-disc")
     page.close()
-    return warm, built
+    return warm, whole, built
 
 
 def _first_build(page, geometry: str) -> float:

@@ -18,9 +18,6 @@ track studies and sweeps are tasks on the app's Dask client (:mod:`corrcore_app.
 
 from __future__ import annotations
 
-import logging
-import threading
-
 import panel as pn
 import param
 
@@ -30,6 +27,7 @@ from corrcore_app.compare_view import ComparePlots
 from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
 from corrcore_app.layout import (
     downloads,
+    figure_with_buttons,
     loading_hint,
     lower_cards,
     main_area,
@@ -40,12 +38,11 @@ from corrcore_app.layout import (
     sidebar,
 )
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
-from corrcore_app.served_page import HeldFloatSlider, when_first_drawn
+from corrcore_app.served_page import HeldFloatSlider, PageDelivery, when_drawn, when_first_drawn
 from corrcore_app.state import ExplorerState
 from corrcore_app.status import LANES, SCENE_BUSY, SCENE_BUSY_LABEL, slow_computing, status_markdown
 from corrcore_app.viewer3d import DISPLAY_HZ
 
-log = logging.getLogger(__name__)
 
 def _served_document():
     """The session's Bokeh document when running in a Panel server session, else None."""
@@ -73,29 +70,51 @@ class CorrugationExplorer(pn.viewable.Viewer):
         """``state``: the state to show (default: a new one with ``inputs``, computing in the background
         when served); ``viewer3d``: open a 3D server for the page."""
         self._doc = _served_document()
-        self._closed = False                       # the session has ended: no more page updates
-        self._loaded = False                       # the page has loaded in the browser
-        self._early: list = []                     # deliveries waiting for the page to load
-        self._after_load: list = []                # parts of the page built once it has loaded (page())
-        self._deliveries = threading.Lock()
+        self._page = PageDelivery(self._doc) if self._doc is not None else None    # served: results to the page
         self._session_started = False
         self._use_3d = viewer3d
         self._hub = None
         self._url = None                           # the URL link (url_state.UrlLink), served
         if state is None:
             from corrcore_app.engine import ThreadEngine
-            engine = ThreadEngine(self._deliver, LANES) if self._doc is not None else None
+            engine = ThreadEngine(self._page.deliver, LANES) if self._page is not None else None
             state = ExplorerState(engine=engine, **inputs)
         elif inputs:
             state.param.update(**inputs)
         self.campbell = CampbellPlot()
         self.receptance = ReceptancePlot()
         self.track = TrackPlot()
-        self.study_plot = StudyPlot(title="Track what-if: midspan receptance as the parameter varies")
-        self.wear_plots = WearPlots()
-        self.compare_plots = ComparePlots()
+        self._study_plot = self._wear_plots = self._compare_plots = None     # built on first use (below)
         self.campbell.lines.selected.on_change("indices", self._on_branch_tap)
         super().__init__(state=state)
+
+    # the lower cards' figures are built on first use: a served page sends them after its first plots
+    # (page()), and a new session's document is built sooner without them (docs/limits.md, "Latency")
+    @property
+    def study_plot(self) -> StudyPlot:
+        """The track study's figure (its receptances as the parameter varies)."""
+        if self._study_plot is None:
+            self._study_plot = StudyPlot(title="Track what-if: midspan receptance as the parameter varies")
+            self._show_study()
+        return self._study_plot
+
+    @property
+    def wear_plots(self) -> WearPlots:
+        """The wear run's figures (forces, wear after a passage, profiles)."""
+        if self._wear_plots is None:
+            self._wear_plots = WearPlots()
+            self._show_wear_forces()
+            self._show_wear_rigid()
+            self._show_wear_passage()
+            self._show_wear_profiles()
+        return self._wear_plots
+
+    @property
+    def compare_plots(self) -> ComparePlots:
+        """The run list's overlaid curves."""
+        if self._compare_plots is None:
+            self._compare_plots = ComparePlots()
+        return self._compare_plots
 
     @property
     def hub(self):
@@ -149,6 +168,8 @@ class CorrugationExplorer(pn.viewable.Viewer):
     @param.depends("state.study.results", watch=True, on_init=True)
     def _show_study(self) -> None:
         results, parameter = self.state.study.results, self.state.study.parameter
+        if self._study_plot is None:
+            return
         if not results:
             self.study_plot.clear()
             return
@@ -157,23 +178,27 @@ class CorrugationExplorer(pn.viewable.Viewer):
 
     @param.depends("state.wear.forces", watch=True, on_init=True)
     def _show_wear_forces(self) -> None:
-        self.wear_plots.set_forces(self.state.wear.forces)
+        if self._wear_plots is not None:
+            self._wear_plots.set_forces(self.state.wear.forces)
 
     @param.depends("state.wear.rigid", watch=True, on_init=True)
     def _show_wear_rigid(self) -> None:
-        self.wear_plots.set_forces(self.state.wear.rigid, rigid=True)
+        if self._wear_plots is not None:
+            self._wear_plots.set_forces(self.state.wear.rigid, rigid=True)
 
     @param.depends("state.wear.passage", watch=True, on_init=True)
     def _show_wear_passage(self) -> None:
-        self.wear_plots.set_passage(self.state.wear.passage)
+        if self._wear_plots is not None:
+            self._wear_plots.set_passage(self.state.wear.passage)
 
     @param.depends("state.wear.profiles", watch=True, on_init=True)
     def _show_wear_profiles(self) -> None:
-        self.wear_plots.set_profiles(self.state.wear.profiles)
+        if self._wear_plots is not None:
+            self._wear_plots.set_profiles(self.state.wear.profiles)
 
     @param.depends("state.error", watch=True)
     def _notify(self) -> None:
-        if self.state.error and self._doc is not None and not self._closed and pn.state.notifications is not None:
+        if self.state.error and self._page is not None and not self._page.closed and pn.state.notifications is not None:
             pn.state.notifications.error(self.state.error, duration=8000)
 
     @param.depends("state.mode", "state.campbell", watch=True, on_init=True)
@@ -256,7 +281,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
     def growth_panel(self):
         """The growth-rate map (corrcore_app.growth_view), computed by the state from now on."""
         from corrcore_app.growth_view import GrowthMapView
-        self.growth_view = GrowthMapView(self.state, schedule=self._next_tick if self._doc is not None else None)
+        self.growth_view = GrowthMapView(self.state, schedule=self._page.next_tick if self._page else None)
         from corrcore_app.sweep_view import sweep_panel
         self.state.show_growth = True
         sweep = sweep_panel(self.state.sweep, self.state.growth, start=self.state.run_sweep)
@@ -299,29 +324,43 @@ class CorrugationExplorer(pn.viewable.Viewer):
         # spins while a slow computation runs (a new model); changing it re-lays out the page in the browser
         # (measured: the speed line's redraw went from 150 to 430 ms when it followed every receptance)
         spinner = pn.indicators.LoadingSpinner(value=pn.bind(slow_computing, self.state.param.computing), size=20)
-        view3d = self.view3d() if self._use_3d else pn.pane.Markdown("3D view off")
         buttons = downloads(self.state)
-        main = main_area(pn.Column(self._alert(), pn.Row(spinner, self._status()), sizing_mode="stretch_width"),
-                         self.campbell.figure, view3d, self.receptance.figure, self.track.figure, buttons)
-        lower = [pn.Column(sizing_mode="stretch_width") for _ in range(3)]
+        later = {key: pn.Column(sizing_mode="stretch_width") for key in ("3d", "track", "growth", "runs", "run list")}
 
-        def fill_lower():
-            growth = pn.Column(self.growth_panel(), pn.Row(*buttons["growth"]), sizing_mode="stretch_width")
-            for column, content in zip(lower, (growth, runs_panel(self.state, self.study_plot, self.wear_plots,
-                                                                   buttons),
-                                               run_list_card(self.state, self.compare_plots, buttons))):
-                column.objects = [content]
-        # served: the lower cards' contents (a third of the page's models, the HoloViews maps among them) are
-        # built and sent once the page has loaded and its first results are on show (_once_idle), so that
-        # the first plots come sooner (measured: the new session's document 1.2 - 1.6 s with them, 0.45 s
-        # without; the cards themselves are there from the start, styled by the template)
+        def fill(contents: dict) -> None:
+            for key, content in contents.items():
+                later[key].objects = [content]
+
+        def upper() -> None:
+            fill({"3d": self.view3d() if self._use_3d else pn.pane.Markdown("3D view off"),
+                  "track": figure_with_buttons(self.track.figure, buttons["track"])})
+
+        def lower() -> None:
+            fill({"growth": pn.Column(self.growth_panel(), pn.Row(*buttons["growth"]), sizing_mode="stretch_width"),
+                  "runs": runs_panel(self.state, self.study_plot, self.wear_plots, buttons),
+                  "run list": run_list_card(self.state, self.compare_plots, buttons)})
+        main = main_area(pn.Column(self._alert(), pn.Row(spinner, self._status()), sizing_mode="stretch_width"),
+                         self.campbell.figure, self.receptance.figure, buttons, later["3d"], later["track"])
+        # served: all but the first two plots (two thirds of the page's models, the viser client and the
+        # HoloViews maps among them) are built and sent once the page has drawn its first receptance and
+        # the state is idle, in two steps: the 3D view and the track receptance, then, once the page has
+        # drawn those, the lower cards (served_page.when_drawn). The cards themselves are there from the
+        # start. Measured: a new session's document 0.7 s instead of 1.1 s, its first plot ~1 s sooner
+        # (docs/limits.md, "Latency").
         if self._doc is not None:
-            for column in lower:
+            self.state.show_3d = self._use_3d     # the scene is computed meanwhile, ready for the 3D card
+            for column in later.values():
                 column.objects = [loading_hint()]
-            self._after_load.append(fill_lower)
-            when_first_drawn(self._doc, self.receptance.now, lambda: self._next_tick(self._once_idle))
+            now, tick = self.receptance.now, self._page.next_tick
+
+            def first_step() -> None:
+                upper()
+                when_drawn(self._doc, now, lambda: tick(lambda: self._when_idle(lower)))
+            when_first_drawn(self._doc, now, lambda: tick(lambda: self._when_idle(first_step)))
         else:
-            fill_lower()
+            upper()
+            lower()
+        cards = lower_cards([later["growth"], later["runs"], later["run list"]])
         self._sync_url()
         self.state.initialise()                   # starts the background work; its results wait for the page
         # one root per area: Bokeh recomputes the document's model graph once per root added (1.2 s for
@@ -332,7 +371,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         return pn.template.BootstrapTemplate(title="Corrugation Explorer", sidebar_width=330, busy_indicator=None,
                                              sidebar=[pn.Column(*sidebar(self.state, speed, upload, cases),
                                                                 sizing_mode="stretch_width")],
-                                             main=[pn.Column(*main, *lower_cards(lower), sizing_mode="stretch_width")])
+                                             main=[pn.Column(*main, *cards, sizing_mode="stretch_width")])
 
     def _sync_url(self) -> None:
         """The sidebar's inputs in the page's URL query, both ways (corrcore_app.url_state): a link reopens
@@ -346,7 +385,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         def refused(values: dict) -> None:
             shown = ", ".join(f"{k} = {v!r}" for k, v in values.items())
             self.state.report(InputError(f"the link's {shown} is not valid here and was ignored"))
-        self._url = UrlLink(self.state, SIDEBAR_INPUTS, pn.state.location, self._next_tick, refused)
+        self._url = UrlLink(self.state, SIDEBAR_INPUTS, pn.state.location, self._page.next_tick, refused)
 
     # -- the session --------------------------------------------------------------------------------
     def _start_session(self) -> None:
@@ -358,67 +397,22 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self._doc.on_session_destroyed(self._session_closed)
         self._doc.on_event(ConnectionLost, self._connection_lost)
         browser_speedups.install(self._doc)
-        pn.state.onload(self._page_loaded)
+        pn.state.onload(self._page.page_loaded)
 
-    def _deliver(self, callback) -> None:
-        """``callback`` on the session's next tick, with its document lock (what the state's engine hands
-        in), once the page has loaded; nothing once the session has ended. Callable from any thread."""
-        with self._deliveries:
-            if not self._loaded:
-                self._early.append(callback)
-                return
-            self._next_tick(callback)
-
-    def _page_loaded(self) -> None:
-        with self._deliveries:                    # in order: what came early, then what comes now
-            self._loaded = True
-            early, self._early = self._early, []
-            for callback in early:
-                self._next_tick(callback)
-
-    def _once_idle(self) -> None:
-        """Build the parts of the page that wait for its load (page()) once it has drawn the first
-        receptance (served_page.when_first_drawn) and the state is idle: none of their models is then
-        changed in the ticks right after they are sent. (Panel may write a tick's patch after the next
-        tick's when the socket is busy; a source of the growth map changed by the next tick's diagram
-        then reached the browser before its definition: "reference p1805 isn't known", in a fresh
-        clone's first run.)"""
+    def _when_idle(self, build) -> None:
+        """``build()`` (a part of the page that waits for its first plots: page()) once the state is
+        idle: none of the part's models is then changed in the ticks right after it is sent. (Panel may
+        write a tick's patch after the next tick's when the socket is busy; a source of the growth map
+        changed by the next tick's diagram then reached the browser before its definition: "reference
+        p1805 isn't known", in a fresh clone's first run.)"""
         if self.state.busy:
             def idle(event):
                 if not event.new:
                     self.state.param.unwatch(watcher)
-                    self._next_tick(self._once_idle)
+                    self._page.next_tick(lambda: self._when_idle(build))
             watcher = self.state.param.watch(idle, "busy")
             return
-        parts, self._after_load = self._after_load, []
-        for build in parts:
-            build()
-
-    def _next_tick(self, callback, delay_ms: int | None = None) -> None:
-        """``callback()`` on the session's next tick (or ``delay_ms`` later), with the session's document
-        current and its changes held into one patch; nothing once the session has ended."""
-        if self._closed:
-            return
-        from panel.io.document import hold
-        from panel.io.state import set_curdoc
-        doc = self._doc
-
-        def run():
-            if self._closed:
-                return
-            with set_curdoc(doc), hold(doc):        # what one result changes reaches the browser as one patch
-                try:
-                    callback()
-                except Exception:
-                    log.exception("updating the Corrugation Explorer page failed")
-        try:
-            if delay_ms is None:
-                doc.add_next_tick_callback(run)
-            else:
-                doc.add_timeout_callback(run, delay_ms)
-        except Exception:
-            if not self._closed:       # the document went away under us only if the session ended
-                raise
+        build()
 
     def _connection_lost(self, event) -> None:
         """The tab closed (its websocket): end the session's work now, not when Bokeh discards the
@@ -431,7 +425,8 @@ class CorrugationExplorer(pn.viewable.Viewer):
     def end_session(self) -> None:
         """Stop the session's runs (a wear process ends within a poll), its computations, its 3D scene
         and viser server; no page update after this. Idempotent."""
-        self._closed = True
+        if self._page is not None:
+            self._page.close()
         self.state.close()
         if self._hub is not None:
             from corrcore_app.viewer3d import close_hub

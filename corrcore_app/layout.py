@@ -165,17 +165,22 @@ def _card(content, title: str):
     return pn.Card(content, title=title, sizing_mode="stretch_width", collapsible=False)
 
 
-def main_area(header, campbell_figure, view3d, receptance_figure, track_figure, buttons) -> list:
-    """The top of the main area: the status header, then Campbell and wheelset receptance, 3D, the track
-    receptance; ``buttons``: the download buttons by card (downloads())."""
-    bokeh = lambda figure, key: pn.Column(pn.pane.Bokeh(figure, sizing_mode="stretch_width"),   # noqa: E731
-                                          pn.Row(*buttons[key]), sizing_mode="stretch_width")
+def figure_with_buttons(figure, buttons):
+    """A Bokeh figure with its download buttons (downloads()) below it."""
+    return pn.Column(pn.pane.Bokeh(figure, sizing_mode="stretch_width"), pn.Row(*buttons), sizing_mode="stretch_width")
+
+
+def main_area(header, campbell_figure, receptance_figure, buttons, view3d, track) -> list:
+    """The top of the main area: the status header, then Campbell and wheelset receptance, the 3D card
+    (``view3d``) and the track receptance card (``track``: a column); ``buttons``: the download buttons by
+    card (downloads())."""
     return [
         header,
-        pn.Row(_card(bokeh(campbell_figure, "campbell"), "Campbell diagram"),
-               _card(bokeh(receptance_figure, "receptance"), "Wheelset receptance"), sizing_mode="stretch_width"),
+        pn.Row(_card(figure_with_buttons(campbell_figure, buttons["campbell"]), "Campbell diagram"),
+               _card(figure_with_buttons(receptance_figure, buttons["receptance"]), "Wheelset receptance"),
+               sizing_mode="stretch_width"),
         _card(view3d, "3D modes (viser)"),
-        _card(bokeh(track_figure, "track"), "Track receptance"),
+        _card(track, "Track receptance"),
     ]
 
 

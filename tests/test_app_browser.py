@@ -245,4 +245,5 @@ def test_an_oversized_upload_shows_the_alert_and_keeps_the_shown_geometry(browse
     assert value == "paper" and "uploaded" not in options
     assert js(page, JS_LINES) == labels
     page.screenshot(path=str(ARTIFACTS / "app-upload-refused.png"), full_page=True)
-    assert not [ln for ln in server.output if "Traceback" in ln]
+    tracebacks = [i for i, ln in enumerate(server.output) if "Traceback" in ln]
+    assert not tracebacks, "".join(server.output[tracebacks[0]:tracebacks[0] + 40]) if tracebacks else ""
