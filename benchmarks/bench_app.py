@@ -10,11 +10,11 @@ ended (ExplorerState in this process, as tests/test_app_safety.py).
 The browser figures need Chromium (/usr/bin/chromium) and Playwright; they start ``panel serve app``
 on free ports and stop it. Latency = from setting the speed slider's value in the page to the
 animation frame after the new data arrived (measured with performance.now() in the page), median of
-several moves, with the 3D animation playing (the usual state) and paused. Tab closed: from closing
-the page's browser context to its wear tasks leaving the app's Dask scheduler (as
-tests/test_app_sessions_browser.py). The
-frame rate is the number of vertex updates per second the animation thread sustains with one
-browser client connected.
+several moves on the whole page (every card built), with the 3D animation playing (the usual state) and
+paused. Warm page: a second session's request to its first plot drawn, and to its last card built.
+Tab closed: from closing the page's browser context to its wear tasks leaving the app's Dask
+scheduler (as tests/test_app_sessions_browser.py). The frame rate is the number of vertex updates
+per second the animation thread sustains with one browser client connected.
 """
 
 from __future__ import annotations
@@ -41,8 +41,14 @@ from _app_server import (  # noqa: E402
 
 READY = ("() => window.Bokeh && Bokeh.documents.length > 0 && Bokeh.documents[0].get_model_by_name('receptance_now')"
          " && Bokeh.documents[0].get_model_by_name('receptance_now').data.f.length > 0")
-BUILT = "() => document.querySelectorAll('.corrcore-lower-loading').length === 0"
-"""The whole page is built: no card still shows its "Loading ..." hint (the page's later parts)."""
+
+
+def _wait_built(page) -> None:
+    """Until the whole page is built: no card still shows its "Loading ..." hint (the page's later
+    parts; a Playwright locator, which sees into the components' shadow roots)."""
+    page.locator(".corrcore-lower-loading").first.wait_for(state="detached", timeout=180000)
+
+
 SPEEDS = (120, 150, 180, 210, 240, 90, 60)
 
 
@@ -194,7 +200,7 @@ def run():
             # the slider is timed on the whole page: its later parts (the 3D view, the lower cards) come
             # after the first plots, and a loaded headless Chromium builds them 10 - 35 s later
             page.wait_for_selector("iframe.corrcore-viser", state="attached", timeout=180000)
-            page.wait_for_function(BUILT, timeout=180000)
+            _wait_built(page)
             time.sleep(3.0)
             span, rec, worst = _latencies(page)
             yield "app: slider to redraw, Campbell speed line (3D playing, median)", span, "ms"
@@ -233,7 +239,7 @@ def _warm_page_and_first_build(browser, url):
     page.wait_for_function(READY, timeout=120000)
     page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     warm = time.perf_counter() - t0
-    page.wait_for_function(BUILT, timeout=180000)
+    _wait_built(page)
     whole = time.perf_counter() - t0
     time.sleep(3.0)
     built = _first_build(page, "thin-disc")
