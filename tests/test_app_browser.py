@@ -73,7 +73,9 @@ def test_page_loads_with_no_failed_or_external_request(browser_page):
     page.get_by_text("No finished run yet").first.wait_for(timeout=60000)
     assert page.locator(".corrcore-lower-loading").count() == 0
     # they were asked for by the page once it had drawn the first receptance (served_page.when_first_drawn)
-    assert "corrcore-first-drawn" in js(page, "() => Bokeh.documents[0].get_model_by_name('receptance_now').tags")
+    # and once it had drawn the 3D view and the track receptance, sent before them (served_page.when_drawn)
+    tags = js(page, "() => Bokeh.documents[0].get_model_by_name('receptance_now').tags")
+    assert "corrcore-first-drawn" in tags and "corrcore-drawn-0" in tags, tags
     time.sleep(2.0)                                   # let the viser client load its assets too
     page.screenshot(path=str(ARTIFACTS / "app-loaded.png"), full_page=True)
     external = [u for u in log["requests"] if not u.startswith(LOCAL)]

@@ -115,3 +115,32 @@ def test_the_lower_cards_wait_for_the_browser_to_draw_the_first_receptance():
     assert runs == [True]
     timeouts[0].callback()                                     # the time limit later: nothing more
     assert runs == [True]
+
+
+def test_the_later_steps_wait_for_the_browser_to_draw_the_step_before():
+    """served_page.when_drawn: the server tags the source in the tick that sends a step, the page (its
+    CustomJS, installed by when_first_drawn) answers once it has drawn it; the callback runs once, on
+    the answer or on the time limit; each step has its own tag."""
+    from bokeh.document import Document
+    from bokeh.models import ColumnDataSource
+
+    from corrcore_app.served_page import DRAWN, FIRST_DRAWN_WAIT_MS, SENT, when_drawn, when_first_drawn
+    doc, source, runs = Document(), ColumnDataSource(dict(f=[])), []
+    when_first_drawn(doc, source, lambda: None)
+    assert source.js_property_callbacks["change:tags"]          # the page's side
+    when_drawn(doc, source, lambda: runs.append("first"))
+    assert source.tags == [SENT + "0"]
+    timeouts = [c for c in doc.session_callbacks if c.timeout == FIRST_DRAWN_WAIT_MS]
+    assert len(timeouts) == 2                                  # when_first_drawn's and this step's
+    source.tags = [*source.tags, DRAWN + "7"]                  # another step's answer: not this one
+    assert runs == []
+    source.tags = [*source.tags, DRAWN + "0"]                  # what the page's CustomJS sets
+    assert runs == ["first"]
+    for callback in timeouts:                                  # the time limits later: nothing more
+        callback.callback()
+    assert runs == ["first"]
+    when_drawn(doc, source, lambda: runs.append("second"))
+    assert SENT + "1" in source.tags and runs == ["first"]
+    source.tags = [*source.tags, DRAWN + "1"]
+    assert runs == ["first", "second"]
+

@@ -343,8 +343,9 @@ def test_the_view_shows_the_state_and_sets_its_inputs(state):
     index = next(i for i, b in enumerate(state.campbell.branches) if b.harmonic == 1 and not b.rigid)
     view.campbell.lines.selected.indices = [index]          # what the TapTool does in the browser
     assert state.mode == state.mode_names[index]
+    assert view._study_plot is None and view._wear_plots is None   # the lower cards' figures: built on first use
     asyncio.run(state.run_study())
-    assert len(view.study_plot.source.data["xs"]) == 7
+    assert len(view.study_plot.source.data["xs"]) == 7               # built after the run: it shows the run
 
 
 def test_the_mode_widget_and_the_scene_agree_after_a_geometry_change(paper_model):
