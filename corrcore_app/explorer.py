@@ -341,11 +341,11 @@ class CorrugationExplorer(pn.viewable.Viewer):
                   "run list": run_list_card(self.state, self.compare_plots, buttons)})
         main = main_area(pn.Column(self._alert(), pn.Row(spinner, self._status()), sizing_mode="stretch_width"),
                          self.campbell.figure, self.receptance.figure, buttons, later["3d"], later["track"])
-        # served: all but the first two plots (two thirds of the page's models, the viser client and the
-        # HoloViews maps among them) are built and sent once the page has drawn its first receptance and
-        # the state is idle, in two steps: the 3D view and the track receptance, then, once the page has
-        # drawn those, the lower cards (served_page.when_drawn). The cards themselves are there from the
-        # start. Measured: a new session's document 0.7 s instead of 1.1 s, its first plot ~1 s sooner
+        # served: all but the first two plots (the viser client and the HoloViews maps among them) are
+        # built and sent once the page has drawn its first receptance and the state is idle, in two steps:
+        # the 3D view and the track receptance, then, once the page has drawn those, the lower cards
+        # (served_page.when_drawn). The cards themselves are there from the start. Measured: a new
+        # session's document 0.7 s instead of 1.1 s, a second tab's first plot 0.8 - 0.9 s sooner
         # (docs/limits.md, "Latency").
         if self._doc is not None:
             self.state.show_3d = self._use_3d     # the scene is computed meanwhile, ready for the 3D card

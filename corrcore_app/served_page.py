@@ -1,6 +1,6 @@
 """The served page's timing (docs/limits.md, "Latency"): how a session's results reach its page, a
 speed slider whose moves reach the browser as one patch, and the browser's word that it has drawn the
-first receptance.
+first receptance and each later step of the page.
 """
 
 from __future__ import annotations
