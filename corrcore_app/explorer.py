@@ -362,7 +362,13 @@ class CorrugationExplorer(pn.viewable.Viewer):
             lower()
         cards = lower_cards([later["growth"], later["runs"], later["run list"]])
         self._sync_url()
-        self.state.initialise()                   # starts the background work; its results wait for the page
+        # served: the background work starts on the next tick, once the document is built (its threads took
+        # the interpreter from the build: a second tab's first plot 3.0 - 3.6 s -> 2.4 - 2.9 s with the first
+        # tab's 3D paused, no change with it playing; docs/limits.md, "Latency"); its results wait for the page
+        if self._page is not None:
+            self._page.next_tick(self.state.initialise)
+        else:
+            self.state.initialise()
         # one root per area: Bokeh recomputes the document's model graph once per root added (1.2 s for
         # 24 roots, on the event loop, for every new session)
         # no template busy indicator: Panel sets every session's indicator at each event it processes,
