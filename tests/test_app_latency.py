@@ -143,4 +143,3 @@ def test_the_later_steps_wait_for_the_browser_to_draw_the_step_before():
     assert SENT + "1" in source.tags and runs == ["first"]
     source.tags = [*source.tags, DRAWN + "1"]
     assert runs == ["first", "second"]
-
