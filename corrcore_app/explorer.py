@@ -90,31 +90,31 @@ class CorrugationExplorer(pn.viewable.Viewer):
 
     # the lower cards' figures are built on first use: a served page sends them after its first plots
     # (page()), and a new session's document is built sooner without them (docs/limits.md, "Latency")
+    def _built(self, name: str, make, *shows):
+        """The figures in attribute ``name``: made by ``make()`` on first use, then given what the state
+        has (``shows``: the methods that show it)."""
+        if getattr(self, name) is None:
+            setattr(self, name, make())
+            for show in shows:
+                show()
+        return getattr(self, name)
+
     @property
     def study_plot(self) -> StudyPlot:
         """The track study's figure (its receptances as the parameter varies)."""
-        if self._study_plot is None:
-            self._study_plot = StudyPlot(title="Track what-if: midspan receptance as the parameter varies")
-            self._show_study()
-        return self._study_plot
+        return self._built("_study_plot", lambda: StudyPlot(title="Track what-if: midspan receptance as the "
+                                                                  "parameter varies"), self._show_study)
 
     @property
     def wear_plots(self) -> WearPlots:
         """The wear run's figures (forces, wear after a passage, profiles)."""
-        if self._wear_plots is None:
-            self._wear_plots = WearPlots()
-            self._show_wear_forces()
-            self._show_wear_rigid()
-            self._show_wear_passage()
-            self._show_wear_profiles()
-        return self._wear_plots
+        return self._built("_wear_plots", WearPlots, self._show_wear_forces, self._show_wear_rigid,
+                           self._show_wear_passage, self._show_wear_profiles)
 
     @property
     def compare_plots(self) -> ComparePlots:
         """The run list's overlaid curves."""
-        if self._compare_plots is None:
-            self._compare_plots = ComparePlots()
-        return self._compare_plots
+        return self._built("_compare_plots", ComparePlots)
 
     @property
     def hub(self):

@@ -115,18 +115,7 @@ def when_first_drawn(doc, source, callback) -> None:
     first plots up by 3 - 7 s (measured on a second tab)."""
     source.js_on_change("data", CustomJS(code=FIRST_DRAWN_JS))
     source.js_on_change("tags", CustomJS(code=DRAWN_JS))         # the page's side of when_drawn()
-    done = []
-
-    def first() -> None:
-        if not done:
-            done.append(True)
-            callback()
-
-    def tagged(attr, old, new) -> None:
-        if FIRST_DRAWN in new:
-            first()
-    source.on_change("tags", tagged)
-    doc.add_timeout_callback(first, FIRST_DRAWN_WAIT_MS)
+    _once_tagged(doc, source, FIRST_DRAWN, callback)
 
 
 def when_drawn(doc, source, callback) -> None:
@@ -138,6 +127,12 @@ def when_drawn(doc, source, callback) -> None:
     built the lower cards too (8 s after the first plot on a second tab, against ~2 s one after the
     other)."""
     step = f"{sum(str(t).startswith(SENT) for t in source.tags)}"
+    _once_tagged(doc, source, DRAWN + step, callback)
+    source.tags = [*source.tags, SENT + step]
+
+
+def _once_tagged(doc, source, tag: str, callback) -> None:
+    """``callback()`` once: when the page puts ``tag`` on ``source``, or FIRST_DRAWN_WAIT_MS from now."""
     done = []
 
     def once() -> None:
@@ -146,8 +141,7 @@ def when_drawn(doc, source, callback) -> None:
             callback()
 
     def tagged(attr, old, new) -> None:
-        if DRAWN + step in new:
+        if tag in new:
             once()
     source.on_change("tags", tagged)
-    source.tags = [*source.tags, SENT + step]
     doc.add_timeout_callback(once, FIRST_DRAWN_WAIT_MS)
