@@ -100,7 +100,12 @@ for (const tag of cb_obj.tags) {{
 class HeldFloatSlider(pn.widgets.FloatSlider):
     """A FloatSlider whose moves are processed under ``pn.io.hold``: what one speed step changes (lines,
     markers, readouts) reaches the browser as one patch and one repaint, not a message per change (a
-    served Panel widget event is processed unheld; measured: ten messages per step)."""
+    served Panel widget event is processed unheld; measured: ten messages per step), and at once: Panel
+    waits ``_debounce`` (50 ms) before it processes a browser's change, to gather a burst of them; the
+    state's engine already lets only the newest request of a kind wait (measured: each step's
+    receptance started 48 ms later with the wait)."""
+
+    _debounce = 0
 
     def _process_events(self, events: dict) -> None:
         with pn.io.hold():

@@ -108,12 +108,17 @@ JS_COUNT_PRIMARY_PAINTS = """() => { const P = Bokeh.require('models/plots/plot_
 def test_a_speed_step_is_few_patches_and_repaints_only_the_overlays(browser_page):
     """What one speed step changes reaches the browser in a few held patches (it was ten messages), no
     figure's primary layer (axes, grids, curves) is repainted but the receptance's, the CSS lookups of
-    BokehJS are answered without a style recalculation (corrcore_app.browser_speedups), and the URL
+    BokehJS are answered without a style recalculation and an unchanged stylesheet is not rewritten
+    (corrcore_app.browser_speedups), and the URL
     follows once the slider has settled (corrcore_app.url_state), not within the step."""
     page, log, server = browser_page
     assert js(page, "() => window.__corrcore_speedups") is True
     visual = "Bokeh.require('core/visuals/visual').VisualProperties.prototype"
     assert js(page, f"() => {visual}._get_css_value('line-color')") == ""
+    # a renderer's position stylesheet rewritten with the same text keeps its node (no restyle); new text applies
+    assert js(page, """() => { const s = new (Bokeh.require('core/dom').InlineStyleSheet)(':host { left: 1px; }');
+        const node = s.el.firstChild; s.replace(':host { left: 1px; }'); const kept = s.el.firstChild === node;
+        s.replace(':host { left: 2px; }'); return [kept, s.el.textContent]; }""") == [True, ":host { left: 2px; }"]
     cdp = page.context.new_cdp_session(page)
     cdp.send("Network.enable")
     frames = []

@@ -6,6 +6,7 @@ URL, the lower cards after the first plots).
   repaints that layer alone.
 - The app sets no ``--bk-*`` CSS property: corrcore_app.browser_speedups answers BokehJS's lookups of
   them with "" (exact only while this holds).
+- The speed slider's browser changes are processed at once, not after Panel's 50 ms gathering wait.
 - The growth at the operating point is asked once the step's receptance is shown, not beside it.
 - The growth readout changes once per step, when that growth arrives, and names its own point.
 - The page's lower cards are built once the browser says it has drawn the first receptance (or after
@@ -24,6 +25,7 @@ from corrcore_app.engine import ManualEngine
 from corrcore_app.explorer import CorrugationExplorer
 from corrcore_app.growth_view import GrowthMapView
 from corrcore_app.plots import MOVING, CampbellPlot, ReceptancePlot, TrackPlot
+from corrcore_app.served_page import HeldFloatSlider
 from corrcore_app.state import ExplorerState
 
 APP = pathlib.Path(__file__).resolve().parent.parent
@@ -50,6 +52,30 @@ def test_the_app_sets_no_bokeh_css_property():
     assert offenders == ["browser_speedups.py"]              # which names it in its docstring only
     text = (APP / "corrcore_app" / "browser_speedups.py").read_text()
     assert "--bk-" not in text.split('JS = r"""', 1)[1]
+
+
+class _ServedDoc:
+    """What Panel's handling of a browser change asks of a served document: when to process it."""
+    session_context = True
+
+    def __init__(self):
+        self.waits_ms = []
+
+    def add_timeout_callback(self, callback, wait_ms):
+        self.waits_ms.append(wait_ms)
+
+
+def test_a_speed_step_is_processed_at_once():
+    # Panel processes a served widget's browser change after a 50 ms wait (measured: each step's
+    # receptance started 48 ms after the change reached the server); the speed slider at once
+    from panel.io.state import state as panel_state
+    for widget, wait_ms in ((pn.widgets.FloatSlider, 50), (HeldFloatSlider, 0)):
+        doc, slider = _ServedDoc(), widget(start=0.0, end=300.0, value=100.0)
+        try:
+            slider._server_change(doc, "ref", None, "value", 100.0, 120.0)
+        finally:
+            panel_state._change_callbacks.pop(doc, None)
+        assert doc.waits_ms == [wait_ms], widget.__name__
 
 
 def test_the_growth_point_waits_for_the_steps_receptance(paper_model):
