@@ -23,6 +23,8 @@ from _app_server import (
     wait_for,
 )
 
+from corrcore_app.url_state import URL_DELAY_MS
+
 pytestmark = pytest.mark.browser
 
 LOCAL = ("http://127.0.0.1", "http://localhost", "ws://", "data:", "blob:", "about:")
@@ -105,12 +107,17 @@ JS_COUNT_PRIMARY_PAINTS = """() => { const P = Bokeh.require('models/plots/plot_
     window.__primary = []; }"""
 
 
+JS_RECORD_URL_WRITES = """() => { window.__url_writes = [];
+    for (const name of ['pushState', 'replaceState']) { const write = history[name].bind(history);
+      history[name] = (...args) => { window.__url_writes.push(performance.now()); return write(...args); }; } }"""
+
+
 def test_a_speed_step_is_few_patches_and_repaints_only_the_overlays(browser_page):
     """What one speed step changes reaches the browser in a few held patches (it was ten messages), no
     figure's primary layer (axes, grids, curves) is repainted but the receptance's, the CSS lookups of
     BokehJS are answered without a style recalculation and an unchanged stylesheet is not rewritten
-    (corrcore_app.browser_speedups), and the URL
-    follows once the slider has settled (corrcore_app.url_state), not within the step."""
+    (corrcore_app.browser_speedups), and the URL follows once the slider has settled
+    (corrcore_app.url_state), not within the step."""
     page, log, server = browser_page
     assert js(page, "() => window.__corrcore_speedups") is True
     visual = "Bokeh.require('core/visuals/visual').VisualProperties.prototype"
@@ -127,11 +134,14 @@ def test_a_speed_step_is_few_patches_and_repaints_only_the_overlays(browser_page
     time.sleep(1.5)
     js(page, JS_COUNT_PRIMARY_PAINTS)
     frames.clear()
-    search = js(page, "() => window.location.search")
+    js(page, JS_RECORD_URL_WRITES)
+    t_move = js(page, "() => performance.now()")
     t_span, t_receptance = js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 161])
     assert t_receptance is not None
-    assert js(page, "() => window.location.search") == search          # not within the step
     time.sleep(1.5)                                                   # the scene and growth point come too
+    writes = js(page, "() => window.__url_writes")
+    # the URL is written once the slider has been still for URL_DELAY_MS, not within the step
+    assert writes and min(writes) - t_move >= URL_DELAY_MS, (writes, t_move, t_receptance)
     patches = [f for f in frames if '"msgtype": "PATCH-DOC"' in f]
     # the step's own changes, the receptance, the 3D scene's caption, the growth readout, the URL
     print(f"one speed step: {len(patches)} patches")
@@ -242,7 +252,8 @@ def test_an_oversized_upload_shows_the_alert_and_keeps_the_shown_geometry(browse
     """A 200 x 100 m solid (the 73-byte upload that took the server down): refused with the limit in
     the alert, the geometry selector still reads the geometry on show, the plots unchanged."""
     page, log, server = browser_page
-    labels = js(page, JS_LINES)
+    before = len(server.output)          # the server's output of this test: another test's closed page
+    labels = js(page, JS_LINES)          # may have left a write to its closed socket logged before
     path = tmp_path / "huge.json"
     path.write_text(json.dumps({"rectangles": [{"y_min": -100, "y_max": 100, "r_min": 0, "r_max": 100}]}))
     page.locator("input[type=file]").set_input_files(str(path))
@@ -252,5 +263,5 @@ def test_an_oversized_upload_shows_the_alert_and_keeps_the_shown_geometry(browse
     assert value == "paper" and "uploaded" not in options
     assert js(page, JS_LINES) == labels
     page.screenshot(path=str(ARTIFACTS / "app-upload-refused.png"), full_page=True)
-    tracebacks = [i for i, ln in enumerate(server.output) if "Traceback" in ln]
+    tracebacks = [i for i, ln in enumerate(server.output) if "Traceback" in ln and i >= before]
     assert not tracebacks, "".join(server.output[tracebacks[0]:tracebacks[0] + 40]) if tracebacks else ""
