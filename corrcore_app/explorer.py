@@ -403,6 +403,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self._doc.on_session_destroyed(self._session_closed)
         self._doc.on_event(ConnectionLost, self._connection_lost)
         browser_speedups.install(self._doc)
+        self.state.scene_after_speed.later = self._page.next_tick     # the 3D scene: once the speed settles
         pn.state.onload(self._page.page_loaded)
 
     def _when_idle(self, build) -> None:

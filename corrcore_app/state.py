@@ -1,7 +1,8 @@
 """The Corrugation Explorer's state: inputs and results as ``param`` parameters, no Panel or Bokeh.
 
 Set an input and the results follow: ``state.speed_kmh = 142`` moves :attr:`~ExplorerState.excitation_hz`
-at once and recomputes :attr:`~ExplorerState.receptance_now` (only). Every computation goes to the
+at once, recomputes :attr:`~ExplorerState.receptance_now` and the 3D scene (served: once the speed has
+settled, :attr:`~ExplorerState.scene_after_speed`, :mod:`corrcore_app.settle`). Every computation goes to the
 injected engine (:mod:`corrcore_app.engine`) under a kind ("wheelset": model, Campbell diagram and
 receptances; "receptance"; "track"; "scene": the 3D view), newest request of a kind wins. The default
 engine computes at once on the caller's thread (tests, notebooks); the served page injects a thread
@@ -10,13 +11,11 @@ Cheap derived values (the excitation line and frequency, the cyclic track's bays
 
 Errors: an input the solver rejects (:class:`corrcore.errors.InputError`, the user's mistake) sets
 :attr:`~ExplorerState.error` to its message; anything else is logged with its traceback and reads
-"Internal error: ... (logged)". The last good results stay, and after a failed wheelset the wheelset
-inputs return to what the results show. A later request that succeeds clears the error.
+"Internal error: ... (logged)". The last good results stay, a failed wheelset's inputs return to them.
 
-Runs (study, wear, sweep: :mod:`corrcore_app.runs`, :mod:`corrcore_app.sweep_run`, on the app's Dask client)
-start from the current inputs; a finished wear run or study joins the session's run list
-(:attr:`~ExplorerState.runs`, :mod:`corrcore_app.run_list`) to be compared; the growth map
-(:attr:`~ExplorerState.growth`) follows the inputs.
+Runs (study, wear, sweep: :mod:`corrcore_app.runs`, :mod:`corrcore_app.sweep_run`, on the app's Dask
+client) start from the current inputs; a finished wear run or study joins the session's run list
+(:attr:`~ExplorerState.runs`, :mod:`corrcore_app.run_list`) to be compared; the growth map follows the inputs.
 """
 
 from __future__ import annotations
@@ -34,6 +33,7 @@ from corrcore_app.inputs import STUDY_FACTORS, TRACK_INPUTS, ExplorerInputs
 from corrcore_app.run_list import RunList, study_record, wear_record
 from corrcore_app.runner import RunCache
 from corrcore_app.runs import TrackStudy, WearRun
+from corrcore_app.settle import Settled
 from corrcore_app.status import scene_busy
 from corrcore_app.sweep_run import SweepRun
 from corrcore_app.viewer3d import SceneMesh, SceneSpec, scene_model
@@ -86,6 +86,7 @@ class ExplorerState(ExplorerInputs):
         self.engine = engine or Engine()
         self._started = False
         self._errors = 0                          # number of errors reported so far
+        self.scene_after_speed = Settled(lambda: self._request_scene())   # served: given the session's timer
         super().__init__(**params)
         with param.edit_constant(self):
             self.study = TrackStudy(self.engine, SHARED_STUDIES if study_cache is None else study_cache,
@@ -259,7 +260,7 @@ class ExplorerState(ExplorerInputs):
         if self._started:
             self._set_excitation(line=False)
             self._request_receptance()
-            self._request_scene()
+            self.scene_after_speed.poke()            # at once, or once the speed has settled
 
     @param.depends("damping_percent", watch=True)
     def _damping_changed(self) -> None:

@@ -16,7 +16,9 @@ from collections.abc import Callable, Iterable
 
 import param
 
-URL_DELAY_MS = 400
+from corrcore_app.settle import SETTLE_MS, Settled
+
+URL_DELAY_MS = SETTLE_MS
 """How long (ms) the inputs stay still before the URL follows them."""
 
 
@@ -41,10 +43,9 @@ class UrlLink:
     def __init__(self, state: param.Parameterized, names: Iterable[str], location,
                  later: Callable[[Callable[[], None], int], None], refused: Callable[[dict], None],
                  delay_ms: int = URL_DELAY_MS):
-        self.state, self.names, self.delay_ms = state, list(names), delay_ms
-        self._later, self._refused = later, refused
+        self.state, self.names, self._refused = state, list(names), refused
         self._writing = False
-        self._changes = 0              # state changes since a write was scheduled (0: none scheduled)
+        self._settle = Settled(self._write, later, delay_ms)
         cls = type("UrlInputs", (param.Parameterized,), {n: loose(state.param[n]) for n in self.names})
         self.query = cls(**{n: getattr(state, n) for n in self.names})
         self.query.param.watch(self._to_state, self.names)
@@ -66,18 +67,7 @@ class UrlLink:
             self._write()                           # the query shows what the state took
 
     def _from_state(self, *events) -> None:
-        self._changes += 1
-        if self._changes == 1:
-            self._later(self._settled, self.delay_ms)
-
-    def _settled(self) -> None:
-        """``delay_ms`` after a change: write the state if nothing changed since, else wait again."""
-        if self._changes > 1:
-            self._changes = 1
-            self._later(self._settled, self.delay_ms)
-            return
-        self._changes = 0
-        self._write()
+        self._settle.poke()                         # the query follows once the inputs have settled
 
     def _write(self) -> None:
         self._writing = True

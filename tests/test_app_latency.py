@@ -7,6 +7,7 @@ URL, the lower cards after the first plots).
 - The app sets no ``--bk-*`` CSS property: corrcore_app.browser_speedups answers BokehJS's lookups of
   them with "" (exact only while this holds).
 - The speed slider's browser changes are processed at once, not after Panel's 50 ms gathering wait.
+- Served, the 3D scene follows the speed once it has settled (corrcore_app.settle), not at each step.
 - The growth at the operating point is asked once the step's receptance is shown, not beside it.
 - The growth readout changes once per step, when that growth arrives, and names its own point.
 - The page's lower cards are built once the browser says it has drawn the first receptance (or after
@@ -26,6 +27,7 @@ from corrcore_app.explorer import CorrugationExplorer
 from corrcore_app.growth_view import GrowthMapView
 from corrcore_app.plots import MOVING, CampbellPlot, ReceptancePlot, TrackPlot
 from corrcore_app.served_page import HeldFloatSlider
+from corrcore_app.settle import SETTLE_MS, Settled
 from corrcore_app.state import ExplorerState
 
 APP = pathlib.Path(__file__).resolve().parent.parent
@@ -76,6 +78,59 @@ def test_a_speed_step_is_processed_at_once():
         finally:
             panel_state._change_callbacks.pop(doc, None)
         assert doc.waits_ms == [wait_ms], widget.__name__
+
+
+class _Timer:
+    """``later(callback, ms)`` that keeps the callbacks until :meth:`run` (a Bokeh timeout, by hand)."""
+
+    def __init__(self):
+        self.waiting = []
+
+    def later(self, callback, ms):
+        assert ms == SETTLE_MS
+        self.waiting.append(callback)
+
+    def run(self) -> None:
+        ready, self.waiting = self.waiting, []
+        for callback in ready:
+            callback()
+
+
+def test_what_follows_a_drag_follows_its_last_step_once():
+    calls, timer = [], _Timer()
+    at_once = Settled(lambda: calls.append("now"))
+    at_once.poke()
+    assert calls == ["now"]                                    # no timer (notebooks, tests): at once
+    settled = Settled(lambda: calls.append("settled"), timer.later)
+    settled.poke(), settled.poke()
+    assert calls == ["now"] and len(timer.waiting) == 1          # one check waits, nothing called yet
+    timer.run()                                                # poked again since: waits once more
+    assert calls == ["now"] and len(timer.waiting) == 1
+    timer.run()
+    assert calls == ["now", "settled"] and not timer.waiting
+    settled.poke()                                             # a new drag: a new check
+    assert len(timer.waiting) == 1
+
+
+def test_served_the_3d_scene_follows_the_speed_once_it_has_settled(paper_model):
+    engine, timer = ManualEngine(), _Timer()
+    state = ExplorerState(engine=engine, show_3d=True).initialise()
+    engine.run_pending()
+    assert state.scene is not None
+    state.scene_after_speed.later = timer.later                # what the served page gives it
+    scenes = []
+    state.param.watch(lambda event: scenes.append(state.speed_kmh), "scene")
+    for speed in (150.0, 170.0, 190.0):                        # a drag: the receptance follows each step
+        state.speed_kmh = speed
+        engine.run_pending()
+        assert state.receptance_inputs["speed_kmh"] == speed
+    assert scenes == []
+    timer.run()                                                # the check after the first step: moved since
+    engine.run_pending()
+    assert scenes == []
+    timer.run()                                                # still since: the scene at the last speed
+    engine.run_pending()
+    assert scenes == [190.0]
 
 
 def test_the_growth_point_waits_for_the_steps_receptance(paper_model):
