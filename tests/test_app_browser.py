@@ -107,6 +107,8 @@ JS_COUNT_PRIMARY_PAINTS = """() => { const P = Bokeh.require('models/plots/plot_
     window.__primary = []; }"""
 
 
+JS_STATUS_TEXT = """() => { const m = [...Bokeh.documents[0].all_models].find(
+    m => m.css_classes && m.css_classes.includes('corrcore-status')); return m ? (m.text || '') : ''; }"""
 JS_RECORD_URL_WRITES = """() => { window.__url_writes = [];
     for (const name of ['pushState', 'replaceState']) { const write = history[name].bind(history);
       history[name] = (...args) => { window.__url_writes.push(performance.now()); return write(...args); }; } }"""
@@ -132,6 +134,8 @@ def test_a_speed_step_is_few_patches_and_repaints_only_the_overlays(browser_page
     cdp.on("Network.webSocketFrameReceived", lambda e: frames.append(e["response"]["payloadData"]))
     js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 140])                # settle at 140
     time.sleep(1.5)
+    # and the page's first computations done (the growth map's, which say "Computing" in the status line)
+    page.wait_for_function(f"() => !({JS_STATUS_TEXT})().includes('Computing')", timeout=120000)
     js(page, JS_COUNT_PRIMARY_PAINTS)
     frames.clear()
     js(page, JS_RECORD_URL_WRITES)
@@ -145,7 +149,9 @@ def test_a_speed_step_is_few_patches_and_repaints_only_the_overlays(browser_page
     patches = [f for f in frames if '"msgtype": "PATCH-DOC"' in f]
     # the step's own changes, the receptance, the 3D scene's caption, the growth readout, the URL
     print(f"one speed step: {len(patches)} patches")
-    assert 1 <= len(patches) <= 5, f"{len(patches)} patches for one step"
+    changed = [sorted({e.get("attr", e["kind"]) for e in json.loads(f).get("events", [])})
+               for f in frames if f.startswith('{"events"')]
+    assert 1 <= len(patches) <= 5, f"{len(patches)} patches for one step, changing {changed}"
     assert set(js(page, "() => window.__primary")) == {"receptance_figure"}     # its curves at V, only
     page.wait_for_function("() => window.location.search.includes('speed_kmh=161')", timeout=20000)
     cdp.detach()

@@ -128,6 +128,8 @@ def test_closing_a_tab_ends_its_wear_run_and_its_scene(served, monkeypatch):
     keep_context, keep = _open(browser, url)           # another session, which must keep its scene
     try:
         hub, other = _hub_of(page), _hub_of(keep)
+        # both 3D views connected first (an attached iframe's client may connect seconds later on a loaded machine)
+        _wait(lambda: len(hub.server.get_clients()) == len(other.server.get_clients()) == 1, 120, "the 3D views")
         click(page, ".corrcore-wear-run button")
         _wait(wear_tasks, 30, "the wear tasks")
         time.sleep(1.0)
