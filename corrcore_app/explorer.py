@@ -39,9 +39,10 @@ from corrcore_app.layout import (
 )
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
 from corrcore_app.served_page import HeldFloatSlider, PageDelivery, when_drawn, when_first_drawn
+from corrcore_app.settle import SETTLE_MS
 from corrcore_app.state import ExplorerState
 from corrcore_app.status import LANES, SCENE_BUSY, SCENE_BUSY_LABEL, slow_computing, status_markdown
-from corrcore_app.viewer3d import DISPLAY_HZ
+from corrcore_app.viewer3d import DISPLAY_HZ, SCENE_HOLD_SLACK_S
 
 
 def _served_document():
@@ -228,6 +229,14 @@ class CorrugationExplorer(pn.viewable.Viewer):
         """The "computing" label over the solid while its model is being replaced (the animation goes on)."""
         if self._hub is not None:
             self._hub.scene.set_busy(SCENE_BUSY_LABEL if self.state.scene_busy else "")
+
+    @param.depends("state.speed_kmh", watch=True)
+    def _hold_scene(self) -> None:
+        """While the speed moves, the animation holds its frame; the scene at the new speed, shown once
+        the speed has settled (state.scene_after_speed), plays on (3D view playing, steps every ~0.4 s:
+        docs/limits.md, "Latency")."""
+        if self._hub is not None and self.state.scene_after_speed.later is not None:
+            self._hub.scene.hold(SETTLE_MS / 1000 + SCENE_HOLD_SLACK_S)
 
     @param.depends("state.amplitude_percent", "state.playing", "state.color_by_displacement", watch=True)
     def _scene_options(self) -> None:

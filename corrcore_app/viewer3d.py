@@ -12,8 +12,10 @@ Animation: viser has no loop of its own; a daemon thread assigns the mesh vertic
 of a point cloud on the surface: viser meshes have one colour) inside ``server.atomic()`` at up to
 30 frames per second. Time is slowed down: the selected wave does ``DISPLAY_HZ`` cycles per second
 of wall time, and everything else (the spin marker) runs at the same slow-motion factor, so the
-ratio of wave speed to spin speed on screen is the true one. Axes are the paper's: x along the
-track, y the axle, z up; the spin increases phi (x = r sin phi, z = r cos phi).
+ratio of wave speed to spin speed on screen is the true one. While a slider moves the speed, the
+served page holds the frame (:meth:`WheelsetScene.hold`) until the scene at the new speed comes.
+Axes are the paper's: x along the track, y the axle, z up; the spin increases phi (x = r sin phi,
+z = r cos phi).
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ so the 3D view (which has no authentication) is not reachable from other machine
 README "Limits and safety" explains how to serve on a network."""
 FPS = 30.0
 DISPLAY_HZ = 0.5
+SCENE_HOLD_SLACK_S = 1.0
+"""How long (s) a held animation waits, past the speed's settling, for the scene at the new speed."""
 ASSET = pathlib.Path(__file__).resolve().parent.parent / "assets" / "wheelset_mesh" / "paper_wheelset.ply"
 _COLOURS = np.array([[200, 205, 215], [120, 170, 230], [250, 210, 60], [240, 120, 30], [210, 30, 30]], float)
 
@@ -142,6 +146,7 @@ class WheelsetScene:
         self.color_by_displacement = True
         self.frames = 0
         self._phase_time = 0.0
+        self._held_until = 0.0         # perf_counter() until which the animation holds its frame
         self._stop = threading.Event()
         self._wake = threading.Event()
         self._pending_geometry = None
@@ -168,9 +173,19 @@ class WheelsetScene:
         self._wake.set()
 
     def show(self, spec: SceneSpec | None) -> None:
+        """Animate ``spec`` (its waves at one speed); ends a :meth:`hold`."""
         with self._lock:
             self._pending_spec = (spec,)
+            self._held_until = 0.0
         self._wake.set()
+
+    def hold(self, seconds: float) -> None:
+        """Hold the animation's frame (no updates to the viewer) until the next :meth:`show`, for
+        ``seconds`` at most: while a slider moves the speed, the frame on show is of the speed before.
+        Without a GPU, the viewer's software rendering of each update took the cores the slider's next
+        step needed (docs/limits.md, "Latency")."""
+        with self._lock:
+            self._held_until = time.perf_counter() + float(seconds)
 
     def set_busy(self, text: str) -> None:
         """Say ``text`` over the solid (a model is being replaced; the animation goes on), or nothing ("")."""
@@ -262,7 +277,7 @@ class WheelsetScene:
                 self._wake.clear()
                 next_t = time.perf_counter()
                 continue
-            if self.playing and self._spec is not None:
+            if self.playing and self._spec is not None and time.perf_counter() >= self._held_until:
                 self._phase_time += dt
                 self._draw(self._phase_time)
                 self.frames += 1

@@ -7,7 +7,8 @@ URL, the lower cards after the first plots).
 - The app sets no ``--bk-*`` CSS property: corrcore_app.browser_speedups answers BokehJS's lookups of
   them with "" (exact only while this holds).
 - The speed slider's browser changes are processed at once, not after Panel's 50 ms gathering wait.
-- Served, the 3D scene follows the speed once it has settled (corrcore_app.settle), not at each step.
+- Served, the 3D scene follows the speed once it has settled (corrcore_app.settle), not at each step,
+  and while the speed moves the animation holds its frame (no vertex updates to the viewer).
 - The growth at the operating point is asked once the step's receptance is shown, not beside it.
 - The growth readout changes once per step, when that growth arrives, and names its own point.
 - The page's lower cards are built once the browser says it has drawn the first receptance (or after
@@ -17,8 +18,11 @@ URL, the lower cards after the first plots).
 from __future__ import annotations
 
 import pathlib
+import time
 import types
+from unittest import mock
 
+import numpy as np
 import panel as pn
 from bokeh.plotting import figure
 
@@ -29,6 +33,7 @@ from corrcore_app.plots import MOVING, CampbellPlot, ReceptancePlot, TrackPlot
 from corrcore_app.served_page import HeldFloatSlider
 from corrcore_app.settle import SETTLE_MS, Settled
 from corrcore_app.state import ExplorerState
+from corrcore_app.viewer3d import SCENE_HOLD_SLACK_S, SceneSpec, WaveView, WheelsetScene
 
 APP = pathlib.Path(__file__).resolve().parent.parent
 
@@ -131,6 +136,45 @@ def test_served_the_3d_scene_follows_the_speed_once_it_has_settled(paper_model):
     timer.run()                                                # still since: the scene at the last speed
     engine.run_pending()
     assert scenes == [190.0]
+
+
+def _frames_within(scene, seconds: float) -> int:
+    """Vertex updates the animation thread sends in ``seconds``."""
+    n0 = scene.frames
+    time.sleep(seconds)
+    return scene.frames - n0
+
+
+def test_the_3d_animation_holds_its_frame_until_the_next_scene_or_the_holds_end():
+    server = mock.MagicMock()             # a viser server with a client connected (the scene's calls only)
+    scene = WheelsetScene(server)
+    try:
+        vertices = np.array([[0.5, 0.0, 0.0], [0.0, 0.0, 0.5], [0.0, 0.1, 0.0]])
+        scene.set_geometry(vertices, np.array([[0, 1, 2]]), 0.5, (0.5, 0.0))
+        spec = SceneSpec((WaveView("n = 1", np.ones((3, 3), complex), 1.0, 100.0),), 10.0, "")
+        scene.show(spec)
+        assert _frames_within(scene, 0.3) > 0                  # playing: ~9 frames at 30 per second
+        scene.hold(30.0)
+        time.sleep(0.1)                                        # a frame in flight
+        assert _frames_within(scene, 0.4) == 0                 # held: nothing sent
+        scene.show(spec)                                       # the scene at the new speed ends the hold
+        assert _frames_within(scene, 0.3) > 0
+        scene.hold(0.2)
+        time.sleep(0.3)
+        assert _frames_within(scene, 0.3) > 0                  # a hold ends by itself too
+    finally:
+        scene.stop()
+
+
+def test_served_the_3d_animation_holds_while_the_speed_moves():
+    view = CorrugationExplorer(state=ExplorerState(), viewer3d=False)
+    holds = []
+    view._hub = types.SimpleNamespace(scene=types.SimpleNamespace(hold=holds.append))
+    view.state.speed_kmh = 150.0                               # not served (no session timer): no hold
+    assert holds == []
+    view.state.scene_after_speed.later = _Timer().later        # what the served page gives the state
+    view.state.speed_kmh = 160.0
+    assert holds == [SETTLE_MS / 1000 + SCENE_HOLD_SLACK_S]    # until the settled speed's scene, at most
 
 
 def test_the_growth_point_waits_for_the_steps_receptance(paper_model):
