@@ -10,9 +10,10 @@ ended (ExplorerState in this process, as tests/test_app_safety.py).
 The browser figures need Chromium (/usr/bin/chromium) and Playwright; they start ``panel serve app``
 on free ports and stop it. Latency = from setting the speed slider's value in the page to the
 animation frame after the new data arrived (measured with performance.now() in the page), median of
-several moves on the whole page (every card built), with the 3D animation playing (the usual state) and
-paused. Warm page: a second session's request to its first plot drawn, and to its last card built.
-Tab closed: from closing the page's browser context to its wear tasks leaving the app's Dask
+several moves on the whole page (every card built, the first computations done: the status line says
+no "Computing"), with the 3D animation playing (the usual state; served, it holds its frame while the
+speed moves) and paused. Warm page: a second session's request to its first plot drawn, and to its
+last card built. Tab closed: from closing the page's browser context to its wear tasks leaving the app's Dask
 scheduler (as tests/test_app_sessions_browser.py). The frame rate is the number of vertex updates
 per second the animation thread sustains with one browser client connected.
 """
@@ -30,6 +31,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))             # corrcore_app from this checkout
 
 from _app_server import (  # noqa: E402
+    JS_IDLE,
     JS_SET_AND_TIME,
     AppServer,
     app_page,
@@ -201,6 +203,9 @@ def run():
             # after the first plots, and a loaded headless Chromium builds them 10 - 35 s later
             page.wait_for_selector("iframe.corrcore-viser", state="attached", timeout=180000)
             _wait_built(page)
+            # and its first computations done: the growth map's fine grid comes 4 - 8 s after the last card,
+            # and the page's frames stop for 2 - 5 s around its arrival (docs/limits.md, "Latency")
+            page.wait_for_function(JS_IDLE, timeout=180000)
             time.sleep(3.0)
             span, rec, worst = _latencies(page)
             yield "app: slider to redraw, Campbell speed line (3D playing, median)", span, "ms"

@@ -166,6 +166,12 @@ def wear_tasks() -> list:
 JS_STATUS = """() => [...Bokeh.documents[0].all_models].filter(m => m.css_classes &&
     m.css_classes.some(c => c.startsWith('corrcore-') && c.includes('status'))).map(m => m.object || m.text || '')"""
 
+JS_STATUS_TEXT = """() => { const m = [...Bokeh.documents[0].all_models].find(
+    m => m.css_classes && m.css_classes.includes('corrcore-status')); return m ? (m.text || '') : ''; }"""
+"""The page's status line (its text; it says "Computing" while a computation runs)."""
+JS_IDLE = f"() => !({JS_STATUS_TEXT})().includes('Computing')"
+"""True once nothing is computing (the page's first computations done: the growth map's fine grid last)."""
+
 
 def wait_for(page, expression: str, timeout_ms: int, server: AppServer | None = None) -> None:
     """``page.wait_for_function(expression)``; on a timeout, an AssertionError that says what the page's

@@ -14,6 +14,7 @@ import time
 import pytest
 from _app_server import (
     ARTIFACTS,
+    JS_IDLE,
     JS_SET_AND_TIME,
     AppServer,
     click,
@@ -107,8 +108,6 @@ JS_COUNT_PRIMARY_PAINTS = """() => { const P = Bokeh.require('models/plots/plot_
     window.__primary = []; }"""
 
 
-JS_STATUS_TEXT = """() => { const m = [...Bokeh.documents[0].all_models].find(
-    m => m.css_classes && m.css_classes.includes('corrcore-status')); return m ? (m.text || '') : ''; }"""
 JS_RECORD_URL_WRITES = """() => { window.__url_writes = [];
     for (const name of ['pushState', 'replaceState']) { const write = history[name].bind(history);
       history[name] = (...args) => { window.__url_writes.push(performance.now()); return write(...args); }; } }"""
@@ -135,7 +134,7 @@ def test_a_speed_step_is_few_patches_and_repaints_only_the_overlays(browser_page
     js(page, JS_SET_AND_TIME, ["Speed V (km/h)", 140])                # settle at 140
     time.sleep(1.5)
     # and the page's first computations done (the growth map's, which say "Computing" in the status line)
-    page.wait_for_function(f"() => !({JS_STATUS_TEXT})().includes('Computing')", timeout=120000)
+    page.wait_for_function(JS_IDLE, timeout=120000)
     js(page, JS_COUNT_PRIMARY_PAINTS)
     frames.clear()
     js(page, JS_RECORD_URL_WRITES)
