@@ -24,6 +24,7 @@ from unittest import mock
 
 import numpy as np
 import panel as pn
+from _settle_timer import SettleTimer
 from bokeh.plotting import figure
 
 from corrcore_app.engine import ManualEngine
@@ -85,24 +86,8 @@ def test_a_speed_step_is_processed_at_once():
         assert doc.waits_ms == [wait_ms], widget.__name__
 
 
-class _Timer:
-    """``later(callback, ms)`` that keeps the callbacks until :meth:`run` (a Bokeh timeout, by hand)."""
-
-    def __init__(self):
-        self.waiting = []
-
-    def later(self, callback, ms):
-        assert ms == SETTLE_MS
-        self.waiting.append(callback)
-
-    def run(self) -> None:
-        ready, self.waiting = self.waiting, []
-        for callback in ready:
-            callback()
-
-
 def test_what_follows_a_drag_follows_its_last_step_once():
-    calls, timer = [], _Timer()
+    calls, timer = [], SettleTimer()
     at_once = Settled(lambda: calls.append("now"))
     at_once.poke()
     assert calls == ["now"]                                    # no timer (notebooks, tests): at once
@@ -118,7 +103,7 @@ def test_what_follows_a_drag_follows_its_last_step_once():
 
 
 def test_served_the_3d_scene_follows_the_speed_once_it_has_settled(paper_model):
-    engine, timer = ManualEngine(), _Timer()
+    engine, timer = ManualEngine(), SettleTimer()
     state = ExplorerState(engine=engine, show_3d=True).initialise()
     engine.run_pending()
     assert state.scene is not None
@@ -172,7 +157,7 @@ def test_served_the_3d_animation_holds_while_the_speed_moves():
     view._hub = types.SimpleNamespace(scene=types.SimpleNamespace(hold=holds.append))
     view.state.speed_kmh = 150.0                               # not served (no session timer): no hold
     assert holds == []
-    view.state.scene_after_speed.later = _Timer().later        # what the served page gives the state
+    view.state.scene_after_speed.later = SettleTimer().later        # what the served page gives the state
     view.state.speed_kmh = 160.0
     assert holds == [SETTLE_MS / 1000 + SCENE_HOLD_SLACK_S]    # until the settled speed's scene, at most
 

@@ -7,34 +7,18 @@ have settled, as one write; a later change of the query (the browser's history) 
 from __future__ import annotations
 
 import pytest
+from _settle_timer import SettleTimer
 from panel.io.location import Location
 
 from corrcore_app.inputs import SIDEBAR_INPUTS
 from corrcore_app.state import ExplorerState
-from corrcore_app.url_state import URL_DELAY_MS, UrlLink
-
-
-class Timer:
-    """``later(callback, ms)`` that keeps the callbacks until :meth:`run` (a Bokeh timeout, by hand)."""
-
-    def __init__(self):
-        self.waiting = []
-
-    def later(self, callback, ms):
-        assert ms == URL_DELAY_MS
-        self.waiting.append(callback)
-
-    def run(self) -> int:
-        ready, self.waiting = self.waiting, []
-        for callback in ready:
-            callback()
-        return len(ready)
+from corrcore_app.url_state import UrlLink
 
 
 @pytest.fixture()
 def link():
     def make(search=""):
-        state, timer, refused = ExplorerState(), Timer(), []
+        state, timer, refused = ExplorerState(), SettleTimer(), []
         location = Location(search=search)
         return UrlLink(state, SIDEBAR_INPUTS, location, timer.later, refused.append), location, timer, refused
     return make
