@@ -4,7 +4,8 @@ Each browser session starts its own Viser 3D server (corrcore_app.viewer3d.open_
 when the session ends; here the server announces where they listen, starts the app's Dask client
 (corrcore_app.dask_engine: a local cluster on loopback, or $CORRCORE_DASK_SCHEDULER) and builds the
 paper wheelset on it if it is not in the model cache yet, both in the background so the first page
-does not wait for them; at exit it stops any 3D server left and closes the client and its cluster.
+does not wait for them; the pages go without BokehJS's MathJax bundle (corrcore_app.served_page); at
+exit it stops any 3D server left and closes the client and its cluster.
 """
 
 import _path  # noqa: F401  (corrcore_app importable from a plain checkout)
@@ -29,7 +30,9 @@ def _warm_up():
 def on_server_loaded(server_context):
     import threading
 
+    from corrcore_app.served_page import leave_out_mathjax
     from corrcore_app.viewer3d import announce
+    leave_out_mathjax()
     print(announce(), flush=True)
     threading.Thread(target=_warm_up, name="corrcore-warm-up", daemon=True).start()
 

@@ -1,6 +1,7 @@
 """App figures: how fast refusals and stops are, start to first render, slider-to-redraw latency in
-the browser, a warm page load, a preset's first build (in the only tab, and in a second one just
-loaded while the first animates), a closed tab's wear run, Viser frame rate.
+the browser, a warm page reload and a second session's load, a preset's first build (in the only
+tab, and in a second one just loaded while the first animates), a closed tab's wear run, Viser frame
+rate.
 
 Refusals and stops (no browser; the tests check that they happen, these figures how soon): the
 slowest refusal of the hostile-input tables of tests/test_hostile_inputs.py (command line and API),
@@ -12,8 +13,10 @@ on free ports and stop it. Latency = from setting the speed slider's value in th
 animation frame after the new data arrived (measured with performance.now() in the page), median of
 several moves on the whole page (every card built, the first computations done: the status line says
 no "Computing"), with the 3D animation playing (the usual state; served, it holds its frame while the
-speed moves) and paused. Warm page: a second session's request to its first plot drawn, and to its
-last card built. Tab closed: from closing the page's browser context to its wear tasks leaving the app's Dask
+speed moves) and paused. Warm page: a reload of the page (the only tab, the whole page built, its 3D
+view playing) to its first plot drawn, median of 3; a second session's request (a new browser
+context, the first tab's 3D view playing beside it) to its first plot drawn, and to its last card
+built. Tab closed: from closing the page's browser context to its wear tasks leaving the app's Dask
 scheduler (as tests/test_app_sessions_browser.py). The frame rate is the number of vertex updates
 per second the animation thread sustains with one browser client connected.
 """
@@ -218,6 +221,7 @@ def run():
             yield "app: slider to redraw, receptance (3D paused, median)", rec, "ms"
             _set_playing(page, True)
             time.sleep(3.0)
+            yield "app: warm page reload, the only tab, request to first plot drawn (median of 3)", _reloads(page), "s"
             yield ("app: ring first built (empty model cache), the only tab, 3D playing, choice to its Campbell "
                    "drawn"), _first_build(page, "ring"), "s"
             warm, whole, built = _warm_page_and_first_build(browser, server.url)
@@ -233,6 +237,22 @@ def run():
 
 
 JS_LABELS = "() => Bokeh.documents[0].get_model_by_name('campbell_lines').data.label.join('|')"
+
+
+def _reloads(page, n: int = 3) -> float:
+    """Median s from a reload of the page (its 3D view playing, the whole page built and idle) to its
+    first plot drawn."""
+    times = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        page.reload()
+        page.wait_for_function(READY, timeout=120000)
+        page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+        times.append(time.perf_counter() - t0)
+        _wait_built(page)
+        page.wait_for_function(JS_IDLE, timeout=180000)
+        time.sleep(3.0)
+    return statistics.median(times)
 
 
 def _warm_page_and_first_build(browser, url):

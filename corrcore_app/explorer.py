@@ -38,7 +38,14 @@ from corrcore_app.layout import (
     sidebar,
 )
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
-from corrcore_app.served_page import HeldFloatSlider, PageDelivery, when_drawn, when_first_drawn
+from corrcore_app.served_page import (
+    VISER_FRAME_CLASS,
+    HeldFloatSlider,
+    PageDelivery,
+    release_3d_on_unload,
+    when_drawn,
+    when_first_drawn,
+)
 from corrcore_app.settle import SETTLE_MS
 from corrcore_app.state import ExplorerState
 from corrcore_app.status import LANES, SCENE_BUSY, SCENE_BUSY_LABEL, slow_computing, status_markdown
@@ -268,7 +275,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
             self._hub = open_hub()
         url = viser_url(self._page_host(), self._hub.port)
         frame = pn.pane.HTML(f'<iframe src="{url}" title="3D view" '
-                             f'style="width:100%;height:440px;border:0" class="corrcore-viser"></iframe>',
+                             f'style="width:100%;height:440px;border:0" class="{VISER_FRAME_CLASS}"></iframe>',
                              sizing_mode="stretch_width", height=450)
         caption = pn.pane.Markdown(pn.bind(scene_caption, self.state.param.scene, self.state.param.scene_busy),
                                    css_classes=["corrcore-scene-caption"], **readout_box(130))
@@ -404,7 +411,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
 
     # -- the session --------------------------------------------------------------------------------
     def _start_session(self) -> None:
-        """Served: end the session's work with its tab, and deliver results once the page has loaded."""
+        """Served: end the session's work with its tab, and deliver what waits for the page's load."""
         if self._doc is None or self._session_started:
             return
         from bokeh.events import ConnectionLost
@@ -412,8 +419,9 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self._doc.on_session_destroyed(self._session_closed)
         self._doc.on_event(ConnectionLost, self._connection_lost)
         browser_speedups.install(self._doc)
-        self.state.scene_after_speed.later = self._page.next_tick     # the 3D scene: once the speed settles
+        release_3d_on_unload(self._doc)
         pn.state.onload(self._page.page_loaded)
+        self.state.scene_after_speed.later = self._page.next_tick     # the 3D scene: once the speed settles
 
     def _when_idle(self, build) -> None:
         """``build()`` (a part of the page that waits for its first plots: page()) once the state is

@@ -6,7 +6,6 @@ first receptance and each later step of the page.
 from __future__ import annotations
 
 import logging
-import threading
 
 import panel as pn
 from bokeh.models import CustomJS
@@ -16,11 +15,13 @@ FIRST_DRAWN = "corrcore-first-drawn"
 FIRST_DRAWN_WAIT_MS = 30000
 """How long (ms) :func:`when_first_drawn` waits for the tag before it goes on anyway (an error)."""
 FIRST_DRAWN_JS = f"""
-if (cb_obj.data.f.length > 0 && !cb_obj.tags.includes("{FIRST_DRAWN}"))
+if (source.data.f.length > 0 && !source.tags.includes("{FIRST_DRAWN}"))
   requestAnimationFrame(() => requestAnimationFrame(() => {{
-    if (!cb_obj.tags.includes("{FIRST_DRAWN}")) cb_obj.tags = [...cb_obj.tags, "{FIRST_DRAWN}"];
+    if (!source.tags.includes("{FIRST_DRAWN}")) source.tags = [...source.tags, "{FIRST_DRAWN}"];
   }}));
 """
+"""The page's side of :func:`when_first_drawn` (``source``: the receptance's), run when the source's
+data changes and once the document is ready (data that came with the document)."""
 
 
 log = logging.getLogger(__name__)
@@ -28,32 +29,54 @@ log = logging.getLogger(__name__)
 
 class PageDelivery:
     """How one session's results reach its page: each callback on the session's next tick, with its
-    document current and its changes held into one patch; what comes before the page has loaded waits
-    for it, in order; nothing once the session has ended (close())."""
+    document current and its changes held into one patch; nothing once the session has ended (close()).
+
+    A result that comes before the browser has connected is put in the document at once, and the page
+    pulls it with the document: its first plots come with it, not a round trip after the page has
+    loaded (measured: the first receptance 0.23 - 0.35 s after the document when every result waited
+    for the load; docs/limits.md, "Latency"). One that comes once the browser has connected, before
+    the page has loaded (``pn.state.onload``), waits for the load, in order: until then Panel drops
+    what a hold changes (``panel.io.document.hold`` counts on the document's full serialisation at the
+    load), and a page that has already pulled the document would never get it (seen: a first
+    session's Campbell diagram never came)."""
 
     def __init__(self, doc):
         self.doc = doc
         self.closed = False                        # the session has ended: no more page updates
         self._loaded = False                       # the page has loaded in the browser
         self._early: list = []                     # deliveries waiting for the page to load
-        self._lock = threading.Lock()
 
     def deliver(self, callback) -> None:
-        """``callback`` on the next tick once the page has loaded (what the state's engine hands in).
-        Callable from any thread."""
-        with self._lock:
-            if not self._loaded:
-                self._early.append(callback)
-                return
-            self.next_tick(callback)
+        """``callback`` on the session's next tick: then, if the browser has connected and the page
+        has not loaded yet, once it has (what the state's engine hands in). Callable from any thread."""
+        self.next_tick(lambda: self._now_or_at_load(callback))
+
+    def _now_or_at_load(self, callback) -> None:
+        """On the session's tick (where Bokeh also connects a browser and answers its pull). What comes
+        while earlier results still wait joins them, so that results reach the page in order."""
+        if self._early or (not self._loaded and self._browser_connected()):
+            self._early.append(callback)
+        else:
+            callback()
+
+    def _browser_connected(self) -> bool:
+        """Whether a browser has connected to the session (it pulls the document as it connects).
+        Without Bokeh's session at hand, True: the result then waits for the load."""
+        session = getattr(self.doc.session_context, "_session", None)
+        return session is None or session.connection_count > 0
 
     def page_loaded(self) -> None:
-        """The page has loaded (``pn.state.onload``): what came early, then what comes now."""
-        with self._lock:
-            self._loaded = True
-            early, self._early = self._early, []
-            for callback in early:
-                self.next_tick(callback)
+        """The page has loaded (``pn.state.onload``): what waited, in order, on the next tick."""
+        self._loaded = True
+        self.next_tick(self._run_early)
+
+    def _run_early(self) -> None:
+        while self._early:
+            callback = self._early.pop(0)
+            try:
+                callback()
+            except Exception:
+                log.exception("updating the Corrugation Explorer page failed")
 
     def next_tick(self, callback, delay_ms: int | None = None) -> None:
         """``callback()`` on the session's next tick (or ``delay_ms`` later), held into one patch."""
@@ -114,11 +137,14 @@ class HeldFloatSlider(pn.widgets.FloatSlider):
 
 def when_first_drawn(doc, source, callback) -> None:
     """``callback()`` once, when the browser has drawn ``source``'s first data (two animation frames
-    after it came: the page tags ``source`` with FIRST_DRAWN), or FIRST_DRAWN_WAIT_MS after this call
-    if that never comes. The server cannot know when the page has drawn: the page's lower cards, sent
-    as soon as the first results were, reached a loaded browser before it had drawn them and held the
-    first plots up by 3 - 7 s (measured on a second tab)."""
-    source.js_on_change("data", CustomJS(code=FIRST_DRAWN_JS))
+    after it came, or after the document was ready if it came with the document: the page tags
+    ``source`` with FIRST_DRAWN), or FIRST_DRAWN_WAIT_MS after this call if that never comes. The
+    server cannot know when the page has drawn: the page's lower cards, sent as soon as the first
+    results were, reached a loaded browser before it had drawn them and held the first plots up by
+    3 - 7 s (measured on a second tab)."""
+    drawn = CustomJS(args=dict(source=source), code=FIRST_DRAWN_JS)
+    source.js_on_change("data", drawn)
+    doc.js_on_event("document_ready", drawn)
     source.js_on_change("tags", CustomJS(code=DRAWN_JS))         # the page's side of when_drawn()
     _once_tagged(doc, source, FIRST_DRAWN, callback)
 
@@ -150,3 +176,57 @@ def _once_tagged(doc, source, tag: str, callback) -> None:
             once()
     source.on_change("tags", tagged)
     doc.add_timeout_callback(once, FIRST_DRAWN_WAIT_MS)
+
+
+VISER_FRAME_CLASS = "corrcore-viser"
+"""The CSS class of the page's 3D iframe (explorer.view3d)."""
+RESTORE_3D_MS = 3000
+"""How long (ms) after a ``beforeunload`` that did not unload the page its 3D view comes back."""
+RELEASE_3D_JS = f"""
+if (!window.__corrcore_release_3d) {{
+  window.__corrcore_release_3d = true;
+  window.addEventListener("beforeunload", () => {{
+    const frames = [];
+    const walk = (root) => {{
+      for (const frame of root.querySelectorAll("iframe.{VISER_FRAME_CLASS}"))
+        frames.push([frame, frame.parentNode, frame.nextSibling]);
+      for (const el of root.querySelectorAll("*")) if (el.shadowRoot) walk(el.shadowRoot);
+    }};
+    walk(document);
+    for (const [frame] of frames) frame.remove();
+    setTimeout(() => {{
+      for (const [frame, parent, next] of frames) if (!frame.isConnected) parent.insertBefore(frame, next);
+    }}, {RESTORE_3D_MS});
+  }});
+}}
+"""
+
+
+def release_3d_on_unload(doc) -> None:
+    """The page removes its 3D iframe when it is about to go (``beforeunload``: a reload, another
+    address, the tab closed), and puts it back RESTORE_3D_MS later if it is still there. A reload's
+    request is sent before the old page unloads, and the old page's 3D view went on animating in
+    software WebGL until the new page's answer came, on the cores the server needs to build it
+    (docs/limits.md, "Latency")."""
+    doc.js_on_event("document_ready", CustomJS(code=RELEASE_3D_JS))
+
+
+def leave_out_mathjax() -> None:
+    """Served pages without BokehJS's MathJax bundle (``bokeh-mathjax.min.js``, 1.8 MB). Panel adds it
+    to every page that has a Markdown or HTML pane, in case its text holds TeX; the app's text holds
+    none (a test reads it). Measured on a reload of the page, the browser's time from the page's
+    answer to its scripts run: 0.26 - 0.90 s with the bundle, 0.23 - 0.34 s without
+    (docs/limits.md, "Latency"). Process-wide (the server's start); idempotent."""
+    import functools
+    import inspect
+
+    import panel.io.server as panel_server
+    bundle = panel_server.bundle_resources
+    if getattr(bundle, "corrcore_without_mathjax", False):
+        return
+    if "enable_mathjax" not in inspect.signature(bundle).parameters:
+        raise RuntimeError("panel.io.server.bundle_resources takes no enable_mathjax: this Panel is not the one "
+                           "environment.txt pins")
+    without = functools.partial(bundle, enable_mathjax=False)
+    without.corrcore_without_mathjax = True
+    panel_server.bundle_resources = without

@@ -13,6 +13,9 @@ URL, the lower cards after the first plots).
 - The growth readout changes once per step, when that growth arrives, and names its own point.
 - The page's lower cards are built once the browser says it has drawn the first receptance (or after
   a time limit, if it never does), once.
+- A result that comes before the browser has connected goes into the document at once (the page
+  pulls it with the document); one that comes once it has connected waits for the page's load, and
+  results reach the page in order.
 """
 
 from __future__ import annotations
@@ -253,3 +256,45 @@ def test_the_later_steps_wait_for_the_browser_to_draw_the_step_before():
     assert SENT + "1" in source.tags and runs == ["first"]
     source.tags = [*source.tags, DRAWN + "1"]
     assert runs == ["first", "second"]
+
+
+class _Session:
+    connection_count = 0
+
+
+def _delivery():
+    """A PageDelivery on a stand-in document whose ticks run when the test says (``ticks``)."""
+    from corrcore_app.served_page import PageDelivery
+    ticks, session = [], _Session()
+    doc = types.SimpleNamespace(session_context=types.SimpleNamespace(_session=session),
+                                add_next_tick_callback=ticks.append)
+
+    def run_ticks():
+        while ticks:
+            ticks.pop(0)()
+    return PageDelivery(doc), session, run_ticks
+
+
+def test_results_before_the_browser_connects_go_into_the_document_at_once(monkeypatch):
+    import panel.io.document
+    monkeypatch.setattr(panel.io.document, "hold", lambda doc: mock.MagicMock())   # no Panel session here
+    page, session, run_ticks = _delivery()
+    shown = []
+    page.deliver(lambda: shown.append("campbell"))
+    run_ticks()
+    assert shown == ["campbell"]                     # in the document the browser will pull
+    session.connection_count = 1                     # the browser has connected (and pulled)
+    page.deliver(lambda: shown.append("receptance"))
+    run_ticks()
+    assert shown == ["campbell"]                     # Panel would drop it until the page has loaded
+    page.deliver(lambda: shown.append("growth"))     # its tick comes after the load, before the waiting one's
+    page.page_loaded()
+    run_ticks()
+    assert shown == ["campbell", "receptance", "growth"]
+    page.deliver(lambda: shown.append("track"))
+    run_ticks()
+    assert shown[-1] == "track"
+    page.close()
+    page.deliver(lambda: shown.append("after the end"))
+    run_ticks()
+    assert shown[-1] == "track"

@@ -150,3 +150,24 @@ def test_closing_a_tab_ends_its_wear_run_and_its_scene(served, monkeypatch):
         assert other in open_hubs()
     finally:
         keep_context.close()
+
+
+def test_a_page_about_to_go_lets_its_3d_view_go_first(served):
+    """On ``beforeunload`` (a reload, another address, the tab closed) the page removes its 3D iframe at
+    once, so its software-rendered animation stops before the next page's request is answered
+    (served_page.release_3d_on_unload): the session's viser server loses its client. A
+    ``beforeunload`` that is not followed by an unload gives the 3D view back RESTORE_3D_MS later."""
+    from corrcore_app.served_page import RESTORE_3D_MS
+    browser, url, errors = served
+    context, page = _open(browser, url)
+    try:
+        hub = _hub_of(page)
+        _wait(lambda: len(hub.server.get_clients()) == 1, 120, "the 3D view's client")
+        page.evaluate("() => window.dispatchEvent(new Event('beforeunload'))")
+        assert page.locator("iframe.corrcore-viser").count() == 0
+        _wait(lambda: len(hub.server.get_clients()) == 0, 30, "the 3D client to leave")
+        # back within the restore delay, plus a loaded machine's reconnection (tens of seconds at worst)
+        page.locator("iframe.corrcore-viser").first.wait_for(state="attached", timeout=RESTORE_3D_MS + 10000)
+        _wait(lambda: len(hub.server.get_clients()) == 1, 120, "the 3D view's client back")
+    finally:
+        context.close()
