@@ -448,10 +448,11 @@ class CorrugationExplorer(pn.viewable.Viewer):
 
     def end_session(self) -> None:
         """Stop the session's runs (a wear process ends within a poll), its computations, its 3D scene
-        and viser server; no page update after this. Idempotent."""
+        and viser server (served: in the background, off the server's event loop); no page update after
+        this. Idempotent."""
         if self._page is not None:
             self._page.close()
         self.state.close()
         if self._hub is not None:
             from corrcore_app.viewer3d import close_hub
-            close_hub(self._hub)
+            close_hub(self._hub, background=self._doc is not None)

@@ -374,6 +374,7 @@ class ViserHub:
 
 
 _hubs: list[ViserHub] = []
+_closing: list[ViserHub] = []                 # hubs being stopped (close_hub in the background)
 _hubs_lock = threading.Lock()
 _atexit_registered = False
 
@@ -390,13 +391,27 @@ def open_hub() -> ViserHub:
     return hub
 
 
-def close_hub(hub: ViserHub) -> None:
-    """Stop a session's server and animation (idempotent)."""
+def close_hub(hub: ViserHub, background: bool = False) -> None:
+    """Stop a session's server and animation (idempotent). ``background``: in a thread of its own, for
+    a caller on the server's event loop: viser's ``stop`` waits for its server's thread to end, and
+    held the event loop 1.0 - 1.6 s at a reload, while the next page's session waited (docs/limits.md,
+    "Latency"). The hub is in :func:`open_hubs` until it has stopped."""
     with _hubs_lock:
-        if hub not in _hubs:
+        if hub not in _hubs or hub in _closing:
             return
-        _hubs.remove(hub)
-    hub.stop()
+        _closing.append(hub)
+
+    def stop() -> None:
+        try:
+            hub.stop()
+        finally:
+            with _hubs_lock:
+                _hubs.remove(hub)
+                _closing.remove(hub)
+    if background:
+        threading.Thread(target=stop, name="corrcore-viser-stop", daemon=True).start()
+    else:
+        stop()
 
 
 def open_hubs() -> list[ViserHub]:

@@ -298,3 +298,31 @@ def test_results_before_the_browser_connects_go_into_the_document_at_once(monkey
     page.deliver(lambda: shown.append("after the end"))
     run_ticks()
     assert shown[-1] == "track"
+
+
+def test_a_closed_session_s_3d_server_stops_off_the_event_loop(monkeypatch):
+    """viewer3d.close_hub(background=True), what a served session's end calls on the server's event
+    loop, returns before viser's stop has ended (it waits for the server's thread: 1.0 - 1.6 s of the
+    event loop at a reload); the hub is among the open ones until it has stopped; a second close of it
+    does nothing."""
+    import threading
+
+    from corrcore_app import viewer3d
+    release, stops = threading.Event(), []
+
+    class SlowHub:
+        def stop(self):
+            stops.append(True)
+            release.wait(10)
+    hub = SlowHub()
+    monkeypatch.setattr(viewer3d, "_hubs", [hub])
+    t0 = time.perf_counter()
+    viewer3d.close_hub(hub, background=True)
+    assert time.perf_counter() - t0 < 1.0                   # did not wait for the stop (10 s at most here)
+    assert hub in viewer3d.open_hubs()
+    viewer3d.close_hub(hub, background=True)                 # already being stopped
+    release.set()
+    deadline = time.perf_counter() + 10
+    while hub in viewer3d.open_hubs() and time.perf_counter() < deadline:
+        time.sleep(0.01)
+    assert hub not in viewer3d.open_hubs() and stops == [True]
