@@ -9,9 +9,10 @@ fill the figures.
 Where things run in a served session: the state's computations run in a per-session
 :class:`corrcore_app.engine.ThreadEngine`; their results (and every step of a run) come back on the
 session's next tick, under the document lock, where the bindings here update the figures. The first
-render is light: the page is sent at once with its plots empty and "Computing ..." in the status line,
-while the state computes in the background; results that are ready before the page has loaded in the
-browser wait for it (``pn.state.onload``) and then fill the plots. Wheelset builds, wear runs,
+render is light: the page is sent at once with "Computing ..." in the status line, while the state
+computes in the background; results that are ready before the browser has connected are in the
+document it pulls, later ones before the page has loaded wait for the load (``pn.state.onload``;
+:class:`corrcore_app.served_page.PageDelivery`) and then fill the plots. Wheelset builds, wear runs,
 track studies and sweeps are tasks on the app's Dask client (:mod:`corrcore_app.dask_engine`). Without a server
 (notebooks, tests) the state computes at once.
 """
