@@ -10,9 +10,8 @@ Where things run in a served session: the state's computations run in a per-sess
 :class:`corrcore_app.engine.ThreadEngine`; their results (and every step of a run) come back on the
 session's next tick, under the document lock, where the bindings here update the figures. The first
 render is light: the page is sent at once with "Computing ..." in the status line, while the state
-computes in the background; results that are ready before the browser has connected are in the
-document it pulls, later ones before the page has loaded wait for the load (``pn.state.onload``;
-:class:`corrcore_app.served_page.PageDelivery`) and then fill the plots. Wheelset builds, wear runs,
+computes in the background; results ready before the browser connects are in the document it pulls,
+those after it wait for the page's load (:class:`corrcore_app.served_page.PageDelivery`). Wheelset builds, wear runs,
 track studies and sweeps are tasks on the app's Dask client (:mod:`corrcore_app.dask_engine`). Without a server
 (notebooks, tests) the state computes at once.
 """
@@ -22,7 +21,7 @@ from __future__ import annotations
 import panel as pn
 import param
 
-from corrcore_app import browser_speedups
+from corrcore_app import browser_speedups, served_page
 from corrcore_app import compute as C
 from corrcore_app.compare_view import ComparePlots
 from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
@@ -39,14 +38,7 @@ from corrcore_app.layout import (
     sidebar,
 )
 from corrcore_app.plots import CampbellPlot, ReceptancePlot, StudyPlot, TrackPlot, WearPlots
-from corrcore_app.served_page import (
-    VISER_FRAME_CLASS,
-    HeldFloatSlider,
-    PageDelivery,
-    release_3d_on_unload,
-    when_drawn,
-    when_first_drawn,
-)
+from corrcore_app.served_page import HeldFloatSlider, PageDelivery, when_drawn, when_first_drawn
 from corrcore_app.settle import SETTLE_MS
 from corrcore_app.state import ExplorerState
 from corrcore_app.status import LANES, SCENE_BUSY, SCENE_BUSY_LABEL, slow_computing, status_markdown
@@ -275,8 +267,8 @@ class CorrugationExplorer(pn.viewable.Viewer):
         if self._hub is None:
             self._hub = open_hub()
         url = viser_url(self._page_host(), self._hub.port)
-        frame = pn.pane.HTML(f'<iframe src="{url}" title="3D view" '
-                             f'style="width:100%;height:440px;border:0" class="{VISER_FRAME_CLASS}"></iframe>',
+        frame = pn.pane.HTML(f'<iframe src="{url}" title="3D view" class="{served_page.VISER_FRAME_CLASS}" '
+                             'style="width:100%;height:440px;border:0"></iframe>',
                              sizing_mode="stretch_width", height=450)
         caption = pn.pane.Markdown(pn.bind(scene_caption, self.state.param.scene, self.state.param.scene_busy),
                                    css_classes=["corrcore-scene-caption"], **readout_box(130))
@@ -420,7 +412,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self._doc.on_session_destroyed(self._session_closed)
         self._doc.on_event(ConnectionLost, self._connection_lost)
         browser_speedups.install(self._doc)
-        release_3d_on_unload(self._doc)
+        served_page.release_3d_on_unload(self._doc)
         pn.state.onload(self._page.page_loaded)
         self.state.scene_after_speed.later = self._page.next_tick     # the 3D scene: once the speed settles
 
@@ -448,9 +440,8 @@ class CorrugationExplorer(pn.viewable.Viewer):
         self.end_session()
 
     def end_session(self) -> None:
-        """Stop the session's runs (a wear process ends within a poll), its computations, its 3D scene
-        and viser server (served: in the background, off the server's event loop); no page update after
-        this. Idempotent."""
+        """Stop the session's runs (a wear process ends within a poll), its computations, its 3D scene and
+        viser server (served: off the event loop, in the background); no page update after it. Idempotent."""
         if self._page is not None:
             self._page.close()
         self.state.close()
