@@ -27,6 +27,14 @@ data changes and once the document is ready (data that came with the document)."
 log = logging.getLogger(__name__)
 
 
+def _update_page(callback) -> None:
+    """``callback()``, a failure logged: one update of the page does not stop the next."""
+    try:
+        callback()
+    except Exception:
+        log.exception("updating the Corrugation Explorer page failed")
+
+
 class PageDelivery:
     """How one session's results reach its page: each callback on the session's next tick, with its
     document current and its changes held into one patch; nothing once the session has ended (close()).
@@ -72,11 +80,7 @@ class PageDelivery:
 
     def _run_early(self) -> None:
         while self._early:
-            callback = self._early.pop(0)
-            try:
-                callback()
-            except Exception:
-                log.exception("updating the Corrugation Explorer page failed")
+            _update_page(self._early.pop(0))
 
     def next_tick(self, callback, delay_ms: int | None = None) -> None:
         """``callback()`` on the session's next tick (or ``delay_ms`` later), held into one patch."""
@@ -90,10 +94,7 @@ class PageDelivery:
             if self.closed:
                 return
             with set_curdoc(doc), hold(doc):        # what one result changes reaches the browser as one patch
-                try:
-                    callback()
-                except Exception:
-                    log.exception("updating the Corrugation Explorer page failed")
+                _update_page(callback)
         try:
             if delay_ms is None:
                 doc.add_next_tick_callback(run)

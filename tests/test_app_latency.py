@@ -308,17 +308,17 @@ def test_a_closed_session_s_3d_server_stops_off_the_event_loop(monkeypatch):
     import threading
 
     from corrcore_app import viewer3d
-    release, stops = threading.Event(), []
+    release, stops, stopped = threading.Event(), [], threading.Event()
 
     class SlowHub:
         def stop(self):
             stops.append(True)
             release.wait(10)
+            stopped.set()
     hub = SlowHub()
     monkeypatch.setattr(viewer3d, "_hubs", [hub])
-    t0 = time.perf_counter()
     viewer3d.close_hub(hub, background=True)
-    assert time.perf_counter() - t0 < 1.0                   # did not wait for the stop (10 s at most here)
+    assert not stopped.is_set()                             # returned while the stop still waits
     assert hub in viewer3d.open_hubs()
     viewer3d.close_hub(hub, background=True)                 # already being stopped
     release.set()
