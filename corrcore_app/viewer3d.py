@@ -156,6 +156,7 @@ class WheelsetScene:
         self.busy_text = ""
         self._marker_offsets = [0.0]
         server.scene.set_up_direction("+z")
+        light_scene(server.scene)
         server.gui.configure_theme(control_width="small", show_logo=False, show_share_button=False)
         server.gui.main_panel.minimize()          # the scene, not viser's controls, is the point
         server.initial_camera.position = (0.9, -3.4, 0.8)   # from the side, facing the wheel
@@ -333,6 +334,17 @@ class WheelsetScene:
         self._stop.set()
         self._wake.set()
         self._thread.join(2.0)
+
+
+def light_scene(scene) -> None:
+    """Light the scene without what costs most to draw: viser's default lights without their shadow
+    maps (no solid here casts or receives a shadow) and a hemisphere light instead of the default
+    image-based environment map (a look close to it; compared on screenshots). Without a GPU, a frame
+    of the paper wheelset's pair of copies took 0.37 s of Chromium's software rendering with viser's
+    defaults and 0.12 s so (docs/limits.md, "Latency")."""
+    scene.configure_default_lights(enabled=True, cast_shadow=False)
+    scene.configure_environment_map(None)
+    scene.add_light_hemisphere("/light", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=2.0)
 
 
 def viser_host(page_host: str) -> str:
