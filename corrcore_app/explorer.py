@@ -21,7 +21,7 @@ from __future__ import annotations
 import panel as pn
 import param
 
-from corrcore_app import browser_speedups, served_page
+from corrcore_app import browser_speedups, served_page, viewer3d
 from corrcore_app import compute as C
 from corrcore_app.compare_view import ComparePlots
 from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
@@ -42,7 +42,6 @@ from corrcore_app.served_page import HeldFloatSlider, PageDelivery, when_drawn, 
 from corrcore_app.settle import SETTLE_MS
 from corrcore_app.state import ExplorerState
 from corrcore_app.status import LANES, SCENE_BUSY, SCENE_BUSY_LABEL, slow_computing, status_markdown
-from corrcore_app.viewer3d import DISPLAY_HZ, SCENE_HOLD_SLACK_S
 
 
 def _served_document():
@@ -57,9 +56,9 @@ def scene_caption(spec, busy: bool = False) -> str:
     head = f"**{SCENE_BUSY} ...** " if busy else ""
     if spec is None:
         return head
-    return head + (f"{spec.caption}. Seen from the fixed frame, slowed down so the wave does {DISPLAY_HZ:g} cycle per "
-            f"second; the orange ball is a point of the wheel, turning at the spin {spec.spin:.1f} rad/s on the "
-            "same time scale.")
+    return head + (f"{spec.caption}. Seen from the fixed frame, slowed down so the wave does "
+            f"{viewer3d.DISPLAY_HZ:g} cycle per second; the orange ball is a point of the wheel, turning at "
+            f"the spin {spec.spin:.1f} rad/s on the same time scale.")
 
 
 class CorrugationExplorer(pn.viewable.Viewer):
@@ -236,7 +235,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         the speed has settled (state.scene_after_speed), plays on (3D view playing, steps every ~0.4 s:
         docs/limits.md, "Latency")."""
         if self._hub is not None and self.state.scene_after_speed.later is not None:
-            self._hub.scene.hold(SETTLE_MS / 1000 + SCENE_HOLD_SLACK_S)
+            self._hub.scene.hold(SETTLE_MS / 1000 + viewer3d.SCENE_HOLD_SLACK_S)
 
     @param.depends("state.amplitude_percent", "state.playing", "state.color_by_displacement", watch=True)
     def _scene_options(self) -> None:
@@ -263,10 +262,9 @@ class CorrugationExplorer(pn.viewable.Viewer):
 
     def view3d(self):
         """The session's own 3D view: a viser server of its own (corrcore_app.viewer3d.open_hub)."""
-        from corrcore_app.viewer3d import open_hub, viser_url
         if self._hub is None:
-            self._hub = open_hub()
-        url = viser_url(self._page_host(), self._hub.port)
+            self._hub = viewer3d.open_hub()
+        url = viewer3d.viser_url(self._page_host(), self._hub.port)
         frame = pn.pane.HTML(f'<iframe src="{url}" title="3D view" class="{served_page.VISER_FRAME_CLASS}" '
                              'style="width:100%;height:440px;border:0"></iframe>',
                              sizing_mode="stretch_width", height=450)
@@ -365,7 +363,9 @@ class CorrugationExplorer(pn.viewable.Viewer):
             def first_step() -> None:
                 upper()
                 when_drawn(self._doc, now, lambda: tick(lambda: self._when_idle(lower)))
-            when_first_drawn(self._doc, now, lambda: tick(lambda: self._when_idle(first_step)))
+            viewer3d.page_loading(self)           # the playing 3D views hold their frames until the first plots
+            when_first_drawn(self._doc, now, lambda: (viewer3d.page_loaded(self),
+                                                      tick(lambda: self._when_idle(first_step))))
         else:
             upper()
             lower()
@@ -444,7 +444,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         viser server (served: off the event loop, in the background); no page update after it. Idempotent."""
         if self._page is not None:
             self._page.close()
+        viewer3d.page_loaded(self)
         self.state.close()
         if self._hub is not None:
-            from corrcore_app.viewer3d import close_hub
-            close_hub(self._hub, background=self._doc is not None)
+            viewer3d.close_hub(self._hub, background=self._doc is not None)

@@ -189,7 +189,9 @@ class WheelsetScene:
             self._held_until = time.perf_counter() + float(seconds)
 
     def set_busy(self, text: str) -> None:
-        """Say ``text`` over the solid (a model is being replaced; the animation goes on), or nothing ("")."""
+        """Say ``text`` over the solid (a model is being replaced), or nothing (""). While it is said, the
+        animation holds its frame: the label is the "computing" state, and without a GPU the viewer's
+        software rendering of the playing animation took a core from the build (docs/limits.md, "Latency")."""
         with self._lock:
             self._pending_busy = (str(text),)
         self._wake.set()
@@ -278,7 +280,8 @@ class WheelsetScene:
                 self._wake.clear()
                 next_t = time.perf_counter()
                 continue
-            if self.playing and self._spec is not None and time.perf_counter() >= self._held_until:
+            if (self.playing and self._spec is not None and time.perf_counter() >= self._held_until
+                    and not self.busy_text and not pages_loading()):
                 self._phase_time += dt
                 self._draw(self._phase_time)
                 self.frames += 1
@@ -334,6 +337,38 @@ class WheelsetScene:
         self._stop.set()
         self._wake.set()
         self._thread.join(2.0)
+
+
+PAGE_LOAD_YIELD_S = 8.0
+"""How long (s) at most the playing animations hold their frames for one page's load (:func:`page_loading`)."""
+_page_loads: dict[int, float] = {}           # id of a loading page's owner -> perf_counter() deadline
+_page_loads_lock = threading.Lock()
+
+
+def page_loading(owner) -> None:
+    """A page of this server is loading, until :func:`page_loaded` (``owner``: any object, the page's)
+    or PAGE_LOAD_YIELD_S from now: every scene's animation holds its frame meanwhile. Without a GPU the
+    viewer's software rendering of a playing animation takes a core of the browser's machine whatever
+    the frame rate (it draws as fast as it can while updates come), and the server's animation threads
+    share the interpreter with the new page's build: a second tab's first plot beside a playing 3D
+    view came in 4.0 - 4.5 s, 2.6 s for an empty page (docs/limits.md, "Latency")."""
+    with _page_loads_lock:
+        _page_loads[id(owner)] = time.perf_counter() + PAGE_LOAD_YIELD_S
+
+
+def page_loaded(owner) -> None:
+    """The page of ``owner`` has drawn its first plots (or is gone): the animations may play (idempotent)."""
+    with _page_loads_lock:
+        _page_loads.pop(id(owner), None)
+
+
+def pages_loading() -> bool:
+    """True while a page's load holds the animations (:func:`page_loading`)."""
+    now = time.perf_counter()
+    with _page_loads_lock:
+        for key in [k for k, deadline in _page_loads.items() if deadline <= now]:
+            del _page_loads[key]
+        return bool(_page_loads)
 
 
 def light_scene(scene) -> None:

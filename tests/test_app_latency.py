@@ -154,6 +154,49 @@ def test_the_3d_animation_holds_its_frame_until_the_next_scene_or_the_holds_end(
         scene.stop()
 
 
+def _playing_scene() -> WheelsetScene:
+    scene = WheelsetScene(mock.MagicMock())   # a viser server with a client connected (the scene's calls only)
+    vertices = np.array([[0.5, 0.0, 0.0], [0.0, 0.0, 0.5], [0.0, 0.1, 0.0]])
+    scene.set_geometry(vertices, np.array([[0, 1, 2]]), 0.5, (0.5, 0.0))
+    scene.show(SceneSpec((WaveView("n = 1", np.ones((3, 3), complex), 1.0, 100.0),), 10.0, ""))
+    return scene
+
+
+def test_the_3d_animation_holds_its_frame_while_its_model_is_computed():
+    """The busy label is the "computing" state: no vertex updates while it is said."""
+    scene = _playing_scene()
+    try:
+        assert _frames_within(scene, 0.3) > 0
+        scene.set_busy("Computing ...")
+        time.sleep(0.1)                                        # a frame in flight
+        assert _frames_within(scene, 0.4) == 0 and scene.busy_text == "Computing ..."
+        scene.set_busy("")
+        assert _frames_within(scene, 0.3) > 0
+    finally:
+        scene.stop()
+
+
+def test_every_3d_animation_holds_its_frame_while_a_page_loads(monkeypatch):
+    """viewer3d.page_loading: every scene holds until the page has loaded, or for PAGE_LOAD_YIELD_S."""
+    from corrcore_app import viewer3d
+    scenes, owner = [_playing_scene(), _playing_scene()], object()
+    try:
+        viewer3d.page_loading(owner)
+        time.sleep(0.1)
+        assert [_frames_within(s, 0.3) for s in scenes] == [0, 0]
+        viewer3d.page_loaded(owner)
+        assert all(_frames_within(s, 0.3) > 0 for s in scenes)
+        viewer3d.page_loaded(owner)                            # idempotent
+        monkeypatch.setattr(viewer3d, "PAGE_LOAD_YIELD_S", 0.2)
+        viewer3d.page_loading(owner)                           # a page that never says it has loaded
+        time.sleep(0.3)
+        assert not viewer3d.pages_loading() and _frames_within(scenes[0], 0.3) > 0
+    finally:
+        viewer3d.page_loaded(owner)
+        for s in scenes:
+            s.stop()
+
+
 def test_served_the_3d_animation_holds_while_the_speed_moves():
     view = CorrugationExplorer(state=ExplorerState(), viewer3d=False)
     holds = []

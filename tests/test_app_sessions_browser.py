@@ -171,3 +171,28 @@ def test_a_page_about_to_go_lets_its_3d_view_go_first(served):
         _wait(lambda: len(hub.server.get_clients()) == 1, 120, "the 3D view's client back")
     finally:
         context.close()
+
+
+def test_a_loading_page_holds_the_3d_animations_until_its_first_plots(served, monkeypatch):
+    """A served page's load holds every session's 3D animation (viewer3d.page_loading, from the page's
+    build) until the browser has drawn its first receptance (viewer3d.page_loaded), not to the time
+    limit: the frames of a playing 3D view beside it are software rendering on the cores the load needs."""
+    from corrcore_app import viewer3d
+    browser, url, errors = served
+    calls = []
+    loading, loaded = viewer3d.page_loading, viewer3d.page_loaded
+    monkeypatch.setattr(viewer3d, "page_loading", lambda owner: (calls.append(("loading", owner)), loading(owner)))
+    monkeypatch.setattr(viewer3d, "page_loaded", lambda owner: (calls.append(("loaded", owner)), loaded(owner)))
+    context = browser.new_context(viewport={"width": 1500, "height": 1400})
+    try:
+        page = context.new_page()
+        page.goto(url, timeout=120000)
+        page.wait_for_function(READY, timeout=120000)
+        # the session is open: its page_loaded comes from the first plots drawn, not from its end
+        # (the calls of the earlier tests' sessions, ending now, are left out)
+        owner = next(o for kind, o in calls if kind == "loading")
+        _wait(lambda: ("loaded", owner) in calls, 60, "the page's first plots to release the hold")
+        assert calls.index(("loading", owner)) < calls.index(("loaded", owner))
+        assert not viewer3d.pages_loading()
+    finally:
+        context.close()
