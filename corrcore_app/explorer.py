@@ -225,7 +225,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
 
     @param.depends("state.scene_busy", watch=True)
     def _show_scene_busy(self) -> None:
-        """The "computing" label over the solid while its model is being replaced (the animation goes on)."""
+        """The "computing" label over the solid while its model is being replaced (the frame held meanwhile)."""
         if self._hub is not None:
             self._hub.scene.set_busy(SCENE_BUSY_LABEL if self.state.scene_busy else "")
 

@@ -378,8 +378,9 @@ def test_the_mode_widget_and_the_scene_agree_after_a_geometry_change(paper_model
 
 
 def test_the_3d_view_says_it_is_computing_while_a_new_model_builds(paper_model):
-    """While a new geometry's model and solid are computed, the 3D view goes on animating the last one and
-    says so, over the solid and in its caption; once the new solid is on show, it says nothing more."""
+    """While a new geometry's model and solid are computed, the 3D view shows the last one (its animation
+    holds its frame: tests/test_app_latency.py) and says so, over the solid and in its caption; once the
+    new solid is on show, it says nothing more."""
     import time
 
     import panel as pn
