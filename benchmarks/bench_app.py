@@ -289,7 +289,7 @@ def _viser_fps(seconds: float = 4.0) -> float:
     from playwright.sync_api import sync_playwright
     os.environ["CORRCORE_VISER_PORT"] = str(free_port())
     from corrcore_app import create_app
-    from corrcore_app.viewer3d import stop_viser_hub
+    from corrcore_app.viewer3d import stop_all_hubs
     app = create_app().initialise()
     app.view3d()
     try:
@@ -302,7 +302,7 @@ def _viser_fps(seconds: float = 4.0) -> float:
             fps = app._hub.scene.frame_rate(seconds)
             browser.close()
     finally:
-        stop_viser_hub()
+        stop_all_hubs()
     return fps
 
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import panel as pn
 import param
 
-from corrcore_app import browser_speedups, served_page, viewer3d
+from corrcore_app import browser_speedups, render_budget, served_page, viewer3d
 from corrcore_app import compute as C
 from corrcore_app.compare_view import ComparePlots
 from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
@@ -363,8 +363,8 @@ class CorrugationExplorer(pn.viewable.Viewer):
             def first_step() -> None:
                 upper()
                 when_drawn(self._doc, now, lambda: tick(lambda: self._when_idle(lower)))
-            viewer3d.page_loading(self)           # the playing 3D views hold their frames until the first plots
-            when_first_drawn(self._doc, now, lambda: (viewer3d.page_loaded(self),
+            render_budget.page_loading(self)           # the playing 3D views hold their frames until the first plots
+            when_first_drawn(self._doc, now, lambda: (render_budget.page_loaded(self),
                                                       tick(lambda: self._when_idle(first_step))))
         else:
             upper()
@@ -444,7 +444,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         viser server (served: off the event loop, in the background); no page update after it. Idempotent."""
         if self._page is not None:
             self._page.close()
-        viewer3d.page_loaded(self)
+        render_budget.page_loaded(self)
         self.state.close()
         if self._hub is not None:
             viewer3d.close_hub(self._hub, background=self._doc is not None)

@@ -30,6 +30,8 @@ import time
 
 import numpy as np
 
+from corrcore_app.render_budget import light_scene, pages_loading
+
 DEFAULT_PORT = 8097
 DEFAULT_HOST = "127.0.0.1"
 """Interface the viser server listens on unless ``$CORRCORE_VISER_HOST`` says otherwise: loopback,
@@ -190,8 +192,7 @@ class WheelsetScene:
 
     def set_busy(self, text: str) -> None:
         """Say ``text`` over the solid (a model is being replaced), or nothing (""). While it is said, the
-        animation holds its frame: the label is the "computing" state, and without a GPU the viewer's
-        software rendering of the playing animation took a core from the build (docs/limits.md, "Latency")."""
+        animation holds its frame: the "computing" state, and the build's core (corrcore_app.render_budget)."""
         with self._lock:
             self._pending_busy = (str(text),)
         self._wake.set()
@@ -339,49 +340,6 @@ class WheelsetScene:
         self._thread.join(2.0)
 
 
-PAGE_LOAD_YIELD_S = 8.0
-"""How long (s) at most the playing animations hold their frames for one page's load (:func:`page_loading`)."""
-_page_loads: dict[int, float] = {}           # id of a loading page's owner -> perf_counter() deadline
-_page_loads_lock = threading.Lock()
-
-
-def page_loading(owner) -> None:
-    """A page of this server is loading, until :func:`page_loaded` (``owner``: any object, the page's)
-    or PAGE_LOAD_YIELD_S from now: every scene's animation holds its frame meanwhile. Without a GPU the
-    viewer's software rendering of a playing animation takes a core of the browser's machine whatever
-    the frame rate (it draws as fast as it can while updates come), and the server's animation threads
-    share the interpreter with the new page's build: a second tab's first plot beside a playing 3D
-    view came in 4.0 - 4.5 s, 2.6 s for an empty page (docs/limits.md, "Latency")."""
-    with _page_loads_lock:
-        _page_loads[id(owner)] = time.perf_counter() + PAGE_LOAD_YIELD_S
-
-
-def page_loaded(owner) -> None:
-    """The page of ``owner`` has drawn its first plots (or is gone): the animations may play (idempotent)."""
-    with _page_loads_lock:
-        _page_loads.pop(id(owner), None)
-
-
-def pages_loading() -> bool:
-    """True while a page's load holds the animations (:func:`page_loading`)."""
-    now = time.perf_counter()
-    with _page_loads_lock:
-        for key in [k for k, deadline in _page_loads.items() if deadline <= now]:
-            del _page_loads[key]
-        return bool(_page_loads)
-
-
-def light_scene(scene) -> None:
-    """Light the scene without what costs most to draw: viser's default lights without their shadow
-    maps (no solid here casts or receives a shadow) and a hemisphere light instead of the default
-    image-based environment map (a look close to it; compared on screenshots). Without a GPU, a frame
-    of the paper wheelset's pair of copies took 0.37 s of Chromium's software rendering with viser's
-    defaults and 0.12 s so (docs/limits.md, "Latency")."""
-    scene.configure_default_lights(enabled=True, cast_shadow=False)
-    scene.configure_environment_map(None)
-    scene.add_light_hemisphere("/light", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=2.0)
-
-
 def viser_host(page_host: str) -> str:
     """Host name for the 3D iframe on a page served from ``page_host``.
 
@@ -470,9 +428,6 @@ def open_hubs() -> list[ViserHub]:
 def stop_all_hubs() -> None:
     for hub in open_hubs():
         close_hub(hub)
-
-
-stop_viser_hub = stop_all_hubs      # the name benchmarks/bench_app.py uses
 
 
 def announce() -> str:

@@ -177,22 +177,22 @@ def test_the_3d_animation_holds_its_frame_while_its_model_is_computed():
 
 
 def test_every_3d_animation_holds_its_frame_while_a_page_loads(monkeypatch):
-    """viewer3d.page_loading: every scene holds until the page has loaded, or for PAGE_LOAD_YIELD_S."""
-    from corrcore_app import viewer3d
+    """render_budget.page_loading: every scene holds until the page has loaded, or for PAGE_LOAD_YIELD_S."""
+    from corrcore_app import render_budget
     scenes, owner = [_playing_scene(), _playing_scene()], object()
     try:
-        viewer3d.page_loading(owner)
+        render_budget.page_loading(owner)
         time.sleep(0.1)
         assert [_frames_within(s, 0.3) for s in scenes] == [0, 0]
-        viewer3d.page_loaded(owner)
+        render_budget.page_loaded(owner)
         assert all(_frames_within(s, 0.3) > 0 for s in scenes)
-        viewer3d.page_loaded(owner)                            # idempotent
-        monkeypatch.setattr(viewer3d, "PAGE_LOAD_YIELD_S", 0.2)
-        viewer3d.page_loading(owner)                           # a page that never says it has loaded
+        render_budget.page_loaded(owner)                            # idempotent
+        monkeypatch.setattr(render_budget, "PAGE_LOAD_YIELD_S", 0.2)
+        render_budget.page_loading(owner)                           # a page that never says it has loaded
         time.sleep(0.3)
-        assert not viewer3d.pages_loading() and _frames_within(scenes[0], 0.3) > 0
+        assert not render_budget.pages_loading() and _frames_within(scenes[0], 0.3) > 0
     finally:
-        viewer3d.page_loaded(owner)
+        render_budget.page_loaded(owner)
         for s in scenes:
             s.stop()
 

@@ -174,15 +174,15 @@ def test_a_page_about_to_go_lets_its_3d_view_go_first(served):
 
 
 def test_a_loading_page_holds_the_3d_animations_until_its_first_plots(served, monkeypatch):
-    """A served page's load holds every session's 3D animation (viewer3d.page_loading, from the page's
-    build) until the browser has drawn its first receptance (viewer3d.page_loaded), not to the time
+    """A served page's load holds every session's 3D animation (render_budget.page_loading, from the page's
+    build) until the browser has drawn its first receptance (render_budget.page_loaded), not to the time
     limit: the frames of a playing 3D view beside it are software rendering on the cores the load needs."""
-    from corrcore_app import viewer3d
+    from corrcore_app import render_budget
     browser, url, errors = served
     calls = []
-    loading, loaded = viewer3d.page_loading, viewer3d.page_loaded
-    monkeypatch.setattr(viewer3d, "page_loading", lambda owner: (calls.append(("loading", owner)), loading(owner)))
-    monkeypatch.setattr(viewer3d, "page_loaded", lambda owner: (calls.append(("loaded", owner)), loaded(owner)))
+    loading, loaded = render_budget.page_loading, render_budget.page_loaded
+    monkeypatch.setattr(render_budget, "page_loading", lambda owner: (calls.append(("loading", owner)), loading(owner)))
+    monkeypatch.setattr(render_budget, "page_loaded", lambda owner: (calls.append(("loaded", owner)), loaded(owner)))
     context = browser.new_context(viewport={"width": 1500, "height": 1400})
     try:
         page = context.new_page()
@@ -193,6 +193,6 @@ def test_a_loading_page_holds_the_3d_animations_until_its_first_plots(served, mo
         owner = next(o for kind, o in calls if kind == "loading")
         _wait(lambda: ("loaded", owner) in calls, 60, "the page's first plots to release the hold")
         assert calls.index(("loading", owner)) < calls.index(("loaded", owner))
-        assert not viewer3d.pages_loading()
+        assert not render_budget.pages_loading()
     finally:
         context.close()
