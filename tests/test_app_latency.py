@@ -162,6 +162,18 @@ def _playing_scene() -> WheelsetScene:
     return scene
 
 
+def test_the_3d_scene_is_lit_without_shadow_maps_or_an_environment_map():
+    """render_budget.light_scene: what cost most of a software-rendered frame is not asked for."""
+    server = mock.MagicMock()
+    scene = WheelsetScene(server)
+    try:
+        server.scene.configure_default_lights.assert_called_once_with(enabled=True, cast_shadow=False)
+        server.scene.configure_environment_map.assert_called_once_with(None)
+        server.scene.add_light_hemisphere.assert_called_once()
+    finally:
+        scene.stop()
+
+
 def test_the_3d_animation_holds_its_frame_while_its_model_is_computed():
     """The busy label is the "computing" state: no vertex updates while it is said."""
     scene = _playing_scene()
@@ -186,9 +198,9 @@ def test_every_3d_animation_holds_its_frame_while_a_page_loads(monkeypatch):
         assert [_frames_within(s, 0.3) for s in scenes] == [0, 0]
         render_budget.page_loaded(owner)
         assert all(_frames_within(s, 0.3) > 0 for s in scenes)
-        render_budget.page_loaded(owner)                            # idempotent
+        render_budget.page_loaded(owner)                       # idempotent
         monkeypatch.setattr(render_budget, "PAGE_LOAD_YIELD_S", 0.2)
-        render_budget.page_loading(owner)                           # a page that never says it has loaded
+        render_budget.page_loading(owner)                      # a page that never says it has loaded
         time.sleep(0.3)
         assert not render_budget.pages_loading() and _frames_within(scenes[0], 0.3) > 0
     finally:
