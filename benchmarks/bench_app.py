@@ -48,6 +48,17 @@ READY = ("() => window.Bokeh && Bokeh.documents.length > 0 && Bokeh.documents[0]
          " && Bokeh.documents[0].get_model_by_name('receptance_now').data.f.length > 0")
 
 
+def _next_frames(page) -> None:
+    """Until the page's second animation frame from now: what was applied has been drawn."""
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+
+
+def _first_plot_drawn(page, timeout: float = 120000) -> None:
+    """Until the page's first receptance has data (READY) and has been drawn."""
+    page.wait_for_function(READY, timeout=timeout)
+    _next_frames(page)
+
+
 def _wait_built(page) -> None:
     """Until the whole page is built: no card still shows its "Loading ..." hint (the page's later
     parts; a Playwright locator, which sees into the components' shadow roots)."""
@@ -198,8 +209,7 @@ def run():
             page = browser.new_page(viewport={"width": 1500, "height": 1300})
             t0 = time.perf_counter()
             page.goto(server.url)
-            page.wait_for_function(READY, timeout=300000)
-            page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+            _first_plot_drawn(page, timeout=300000)
             yield ("app: first page request to first render, empty model cache (the paper wheelset built first)",
                    time.perf_counter() - t0, "s")
             # the slider is timed on the whole page: its later parts (the 3D view, the lower cards) come
@@ -246,8 +256,7 @@ def _reloads(page, n: int = 3) -> float:
     for _ in range(n):
         t0 = time.perf_counter()
         page.reload()
-        page.wait_for_function(READY, timeout=120000)
-        page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+        _first_plot_drawn(page)
         times.append(time.perf_counter() - t0)
         _wait_built(page)
         page.wait_for_function(JS_IDLE, timeout=180000)
@@ -261,8 +270,7 @@ def _warm_page_and_first_build(browser, url):
     page = browser.new_page(viewport={"width": 1500, "height": 1300})
     t0 = time.perf_counter()
     page.goto(url)
-    page.wait_for_function(READY, timeout=120000)
-    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    _first_plot_drawn(page)
     warm = time.perf_counter() - t0
     _wait_built(page)
     whole = time.perf_counter() - t0
@@ -279,7 +287,7 @@ def _first_build(page, geometry: str) -> float:
     page.evaluate("(g) => { const s = [...Bokeh.documents[0].all_models].find(m => m.title === 'Geometry');"
                   " s.value = g; }", geometry)
     page.wait_for_function(f"() => ({JS_LABELS})() !== {before!r}", timeout=300000)
-    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    _next_frames(page)
     return time.perf_counter() - t0
 
 

@@ -5,6 +5,8 @@ first receptance and each later step of the page.
 
 from __future__ import annotations
 
+import functools
+import inspect
 import logging
 
 import panel as pn
@@ -218,9 +220,6 @@ def leave_out_mathjax() -> None:
     none (a test reads it). Measured on a reload of the page, the browser's time from the page's
     answer to its scripts run: 0.26 - 0.90 s with the bundle, 0.23 - 0.34 s without
     (docs/limits.md, "Latency"). Process-wide (the server's start); idempotent."""
-    import functools
-    import inspect
-
     import panel.io.server as panel_server
     bundle = panel_server.bundle_resources
     if getattr(bundle, "corrcore_without_mathjax", False):

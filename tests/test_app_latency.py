@@ -133,33 +133,32 @@ def _frames_within(scene, seconds: float) -> int:
     return scene.frames - n0
 
 
+_SPEC = SceneSpec((WaveView("n = 1", np.ones((3, 3), complex), 1.0, 100.0),), 10.0, "")
+
+
+def _playing_scene() -> WheelsetScene:
+    """A scene animating _SPEC on one triangle, its viser server a mock with a client connected."""
+    scene = WheelsetScene(mock.MagicMock())
+    vertices = np.array([[0.5, 0.0, 0.0], [0.0, 0.0, 0.5], [0.0, 0.1, 0.0]])
+    scene.set_geometry(vertices, np.array([[0, 1, 2]]), 0.5, (0.5, 0.0))
+    scene.show(_SPEC)
+    return scene
+
+
 def test_the_3d_animation_holds_its_frame_until_the_next_scene_or_the_holds_end():
-    server = mock.MagicMock()             # a viser server with a client connected (the scene's calls only)
-    scene = WheelsetScene(server)
+    scene = _playing_scene()
     try:
-        vertices = np.array([[0.5, 0.0, 0.0], [0.0, 0.0, 0.5], [0.0, 0.1, 0.0]])
-        scene.set_geometry(vertices, np.array([[0, 1, 2]]), 0.5, (0.5, 0.0))
-        spec = SceneSpec((WaveView("n = 1", np.ones((3, 3), complex), 1.0, 100.0),), 10.0, "")
-        scene.show(spec)
         assert _frames_within(scene, 0.3) > 0                  # playing: ~9 frames at 30 per second
         scene.hold(30.0)
         time.sleep(0.1)                                        # a frame in flight
         assert _frames_within(scene, 0.4) == 0                 # held: nothing sent
-        scene.show(spec)                                       # the scene at the new speed ends the hold
+        scene.show(_SPEC)                                      # the scene at the new speed ends the hold
         assert _frames_within(scene, 0.3) > 0
         scene.hold(0.2)
         time.sleep(0.3)
         assert _frames_within(scene, 0.3) > 0                  # a hold ends by itself too
     finally:
         scene.stop()
-
-
-def _playing_scene() -> WheelsetScene:
-    scene = WheelsetScene(mock.MagicMock())   # a viser server with a client connected (the scene's calls only)
-    vertices = np.array([[0.5, 0.0, 0.0], [0.0, 0.0, 0.5], [0.0, 0.1, 0.0]])
-    scene.set_geometry(vertices, np.array([[0, 1, 2]]), 0.5, (0.5, 0.0))
-    scene.show(SceneSpec((WaveView("n = 1", np.ones((3, 3), complex), 1.0, 100.0),), 10.0, ""))
-    return scene
 
 
 def test_the_3d_scene_is_lit_without_shadow_maps_or_an_environment_map():
