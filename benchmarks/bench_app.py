@@ -206,7 +206,8 @@ def run():
         yield "app: server start (process to accepting requests)", time.perf_counter() - server.started, "s"
         with sync_playwright() as pw:
             browser = launch_browser(pw)
-            page = browser.new_page(viewport={"width": 1500, "height": 1300})
+            context = browser.new_context(viewport={"width": 1500, "height": 1300})
+            page = context.new_page()
             t0 = time.perf_counter()
             page.goto(server.url)
             _first_plot_drawn(page, timeout=300000)
@@ -234,8 +235,10 @@ def run():
             yield "app: warm page reload, the only tab, request to first plot drawn (median of 3)", _reloads(page), "s"
             yield ("app: ring first built (empty model cache), the only tab, 3D playing, choice to its Campbell "
                    "drawn"), _first_build(page, "ring"), "s"
+            yield ("app: warm page load, request to first plot drawn (a second tab of the same browser, median of 3)",
+                   _second_tabs(context, server.url), "s")
             warm, whole, built = _warm_page_and_first_build(browser, server.url)
-            yield "app: warm page load, request to first plot drawn (a second session)", warm, "s"
+            yield "app: warm page load, request to first plot drawn (a second session, new browser context)", warm, "s"
             yield "app: warm page load, request to the whole page built (a second session)", whole, "s"
             yield "app: thin disc first built (empty model cache), choice to its Campbell drawn", built, "s"
             browser.close()
@@ -264,9 +267,27 @@ def _reloads(page, n: int = 3) -> float:
     return statistics.median(times)
 
 
+def _second_tabs(context, url, n: int = 3) -> float:
+    """Median s from a second tab's page request to its first plot drawn, the first tab's 3D view
+    playing: a tab of the first one's browser (``context``), whose cache holds the page's scripts."""
+    times = []
+    for _ in range(n):
+        page = context.new_page()
+        t0 = time.perf_counter()
+        page.goto(url)
+        _first_plot_drawn(page)
+        times.append(time.perf_counter() - t0)
+        _wait_built(page)
+        page.close()
+        time.sleep(3.0)
+    return statistics.median(times)
+
+
 def _warm_page_and_first_build(browser, url):
     """(s from a second session's page request to its first plot drawn, to its last card built, s from
-    choosing the thin disc, not yet in the model cache, to its Campbell diagram drawn)."""
+    choosing the thin disc, not yet in the model cache, to its Campbell diagram drawn). The session is
+    a page of a new browser context: its cache is empty, the page's scripts are fetched and compiled
+    anew."""
     page = browser.new_page(viewport={"width": 1500, "height": 1300})
     t0 = time.perf_counter()
     page.goto(url)

@@ -363,8 +363,8 @@ class CorrugationExplorer(pn.viewable.Viewer):
             def first_step() -> None:
                 upper()
                 when_drawn(self._doc, now, lambda: tick(lambda: self._when_idle(lower)))
-            render_budget.page_loading(self)           # the playing 3D views hold their frames until the first plots
-            when_first_drawn(self._doc, now, lambda: (render_budget.page_loaded(self),
+            render_budget.page_loading(self._page.session_id)     # the 3D views hold their frames until the first plots
+            when_first_drawn(self._doc, now, lambda: (render_budget.page_loaded(self._page.session_id),
                                                       tick(lambda: self._when_idle(first_step))))
         else:
             upper()
@@ -444,7 +444,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         viser server (served: off the event loop, in the background); no page update after it. Idempotent."""
         if self._page is not None:
             self._page.close()
-        render_budget.page_loaded(self)
+            render_budget.page_loaded(self._page.session_id)
         self.state.close()
         if self._hub is not None:
             viewer3d.close_hub(self._hub, background=self._doc is not None)

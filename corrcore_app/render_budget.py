@@ -15,25 +15,27 @@ import time
 
 PAGE_LOAD_YIELD_S = 8.0
 """How long (s) at most the playing animations hold their frames for one page's load (:func:`page_loading`)."""
-_page_loads: dict[int, float] = {}           # id of a loading page's owner -> perf_counter() deadline
+_page_loads: dict[object, float] = {}        # a loading page's session id -> perf_counter() deadline
 _page_loads_lock = threading.Lock()
 
 
 def page_loading(owner) -> None:
-    """A page of this server is loading, until :func:`page_loaded` (``owner``: any object, the page's)
-    or PAGE_LOAD_YIELD_S from now: every scene's animation holds its frame meanwhile. Without a GPU the
+    """A page of this server is loading, until :func:`page_loaded` (``owner``: hashable, the page's
+    session id) or PAGE_LOAD_YIELD_S from now: every scene's animation holds its frame meanwhile. Called
+    as the server creates the session (``app/server_lifecycle.py``), before it builds its document, and
+    again by the page's build. Without a GPU the
     viewer's software rendering of a playing animation takes a core of the browser's machine whatever
     the frame rate (it draws as fast as it can while updates come), and the server's animation threads
     share the interpreter with the new page's build: a second tab's first plot beside a playing 3D
     view came in 4.0 - 4.5 s, 2.6 s for an empty page (docs/limits.md, "Latency")."""
     with _page_loads_lock:
-        _page_loads[id(owner)] = time.perf_counter() + PAGE_LOAD_YIELD_S
+        _page_loads[owner] = time.perf_counter() + PAGE_LOAD_YIELD_S
 
 
 def page_loaded(owner) -> None:
     """The page of ``owner`` has drawn its first plots (or is gone): the animations may play (idempotent)."""
     with _page_loads_lock:
-        _page_loads.pop(id(owner), None)
+        _page_loads.pop(owner, None)
 
 
 def pages_loading() -> bool:

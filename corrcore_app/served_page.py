@@ -52,6 +52,7 @@ class PageDelivery:
 
     def __init__(self, doc):
         self.doc = doc
+        self.session_id = doc.session_context.id    # the key of the page's load (render_budget.page_loading)
         self.closed = False                        # the session has ended: no more page updates
         self._loaded = False                       # the page has loaded in the browser
         self._early: list = []                     # deliveries waiting for the page to load
@@ -214,19 +215,33 @@ def release_3d_on_unload(doc) -> None:
     doc.js_on_event("document_ready", CustomJS(code=RELEASE_3D_JS))
 
 
-def leave_out_mathjax() -> None:
-    """Served pages without BokehJS's MathJax bundle (``bokeh-mathjax.min.js``, 1.8 MB). Panel adds it
-    to every page that has a Markdown or HTML pane, in case its text holds TeX; the app's text holds
-    none (a test reads it). Measured on a reload of the page, the browser's time from the page's
-    answer to its scripts run: 0.26 - 0.90 s with the bundle, 0.23 - 0.34 s without
+UNUSED_BUNDLES = ("bokeh-gl",)
+"""BokehJS's bundles the served pages go without, besides MathJax's: WebGL (the app's plots draw on
+canvas: corrcore_app.growth_view) and data tables (the app shows none); a browser test checks the
+whole page's models."""
+
+
+def leave_out_unused_bundles() -> None:
+    """Served pages without the BokehJS bundles the app never uses. MathJax's (``bokeh-mathjax.min.js``,
+    1.8 MB): Panel adds it to every page that has a Markdown or HTML pane, in case its text holds TeX;
+    the app's text holds none (a test reads it). Measured on a reload of the page, the browser's time
+    from the page's answer to its scripts run: 0.26 - 0.90 s with the bundle, 0.23 - 0.34 s without.
+    UNUSED_BUNDLES (0.5 MB of the 2.9 MB of scripts left): Panel adds every one of BokehJS's bundles
     (docs/limits.md, "Latency"). Process-wide (the server's start); idempotent."""
     import panel.io.server as panel_server
     bundle = panel_server.bundle_resources
-    if getattr(bundle, "corrcore_without_mathjax", False):
+    if getattr(bundle, "corrcore_trimmed", False):
         return
     if "enable_mathjax" not in inspect.signature(bundle).parameters:
         raise RuntimeError("panel.io.server.bundle_resources takes no enable_mathjax: this Panel is not the one "
                            "environment.txt pins")
-    without = functools.partial(bundle, enable_mathjax=False)
-    without.corrcore_without_mathjax = True
-    panel_server.bundle_resources = without
+
+    @functools.wraps(bundle)
+    def trimmed(roots, resources, *args, **kwargs):
+        if resources is not None:
+            resources = resources.clone()
+            resources.components[:] = [c for c in resources.components if c not in UNUSED_BUNDLES]
+        return bundle(roots, resources, *args, **{**kwargs, "enable_mathjax": False})
+
+    trimmed.corrcore_trimmed = True
+    panel_server.bundle_resources = trimmed

@@ -88,8 +88,12 @@ def test_page_loads_with_no_failed_or_external_request(browser_page):
     assert any(f":{viser_port_of(page)}" in u for u in log["requests"]), "the viser client was not loaded"
     n_lines = js(page, "() => Bokeh.documents[0].get_model_by_name('campbell_lines').data.xs.length")
     assert n_lines >= 15
-    # the page goes without BokehJS's MathJax bundle (served_page.leave_out_mathjax): no text on it is TeX
-    assert not [u for u in log["requests"] if "mathjax" in u.lower()]
+    # the page goes without BokehJS's MathJax and WebGL bundles (served_page.leave_out_unused_bundles):
+    # no text on it is TeX, no plot of the whole page draws with WebGL (its console had no error above)
+    assert not [u for u in log["requests"] if "mathjax" in u.lower() or "bokeh-gl" in u.lower()]
+    backends = js(page, "() => [...new Set([...Bokeh.documents[0].all_models].filter(m => 'output_backend' in m)"
+                        ".map(m => m.output_backend))]")
+    assert backends == ["canvas"], backends
     texts = js(page, "() => [...Bokeh.documents[0].all_models].filter(m => typeof m.text === 'string')"
                      ".map(m => m.text)")
     tex = [t for t in texts if re.search(r"\$[^$\s][^$]*\$|\\\(|\\\[", t)]

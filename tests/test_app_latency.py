@@ -16,6 +16,10 @@ URL, the lower cards after the first plots).
 - A result that comes before the browser has connected goes into the document at once (the page
   pulls it with the document); one that comes once it has connected waits for the page's load, and
   results reach the page in order.
+- A served session holds the 3D animations from its creation (app/server_lifecycle.py), before its
+  document is built, until its page has loaded or the session ends.
+- Panel's theme lookups, memoised on the server (corrcore_app.server_speedups), give what Panel's own
+  give.
 """
 
 from __future__ import annotations
@@ -208,6 +212,61 @@ def test_every_3d_animation_holds_its_frame_while_a_page_loads(monkeypatch):
             s.stop()
 
 
+def test_a_served_session_holds_the_3d_animations_from_its_creation(monkeypatch):
+    """The directory app's session hooks (app/server_lifecycle.py, which Bokeh runs before it builds
+    the session's document): the hold of render_budget.page_loading starts there and ends with the
+    session, or when the page's first plots are drawn (explorer.page(), the same key)."""
+    import importlib.util
+
+    from corrcore_app import render_budget
+    app = pathlib.Path(__file__).resolve().parent.parent / "app"
+    monkeypatch.syspath_prepend(str(app))                   # its `import _path`, as `panel serve app` runs it
+    spec = importlib.util.spec_from_file_location("lifecycle", app / "server_lifecycle.py")
+    lifecycle = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(lifecycle)
+    context = types.SimpleNamespace(id="a-new-session")
+    try:
+        lifecycle.on_session_created(context)
+        assert render_budget.pages_loading()
+        lifecycle.on_session_destroyed(context)
+        assert not render_budget.pages_loading()
+        lifecycle.on_session_created(context)
+        render_budget.page_loaded("a-new-session")         # what the page's first plots drawn call
+        assert not render_budget.pages_loading()
+    finally:
+        render_budget.page_loaded("a-new-session")
+
+
+def test_memoised_theme_lookups_give_panels_own():
+    """server_speedups.install: each component type's modifiers as Panel's lookup gives them (exact:
+    the same values), a fresh outer dictionary each call (Panel replaces its stylesheet list), and a
+    second install changes nothing."""
+    from panel.theme import Bootstrap, Material, Native
+    from panel.theme.base import Design
+
+    from corrcore_app import server_speedups
+    components = [pn.widgets.FloatSlider(), pn.pane.Markdown("x"), pn.Column(), pn.Card(), pn.pane.Bokeh(),
+                  pn.widgets.Button(), pn.widgets.FileDownload(), pn.indicators.LoadingSpinner()]
+    designs = [Bootstrap(), Bootstrap(theme="dark"), Material(), Native()]
+    panels = {(type(d), d.theme.__class__, type(c), isolated): type(d)._get_modifiers(c, d.theme, isolated)
+              for d in designs for c in components for isolated in (True, False)}
+    before = Design.__dict__["_get_modifiers"]
+    try:
+        server_speedups.install()
+        installed = Design._get_modifiers
+        server_speedups.install()
+        assert Design._get_modifiers == installed
+        for d in designs:
+            for c in components:
+                for isolated in (True, False):
+                    first = type(d)._get_modifiers(c, d.theme, isolated)
+                    first[0]["stylesheets"] = ["replaced"]
+                    again = type(d)._get_modifiers(c, d.theme, isolated)
+                    assert again == panels[(type(d), d.theme.__class__, type(c), isolated)]
+    finally:
+        Design._get_modifiers = before
+
+
 def test_served_the_3d_animation_holds_while_the_speed_moves():
     view = CorrugationExplorer(state=ExplorerState(), viewer3d=False)
     holds = []
@@ -320,7 +379,7 @@ def _delivery():
     """A PageDelivery on a stand-in document whose ticks run when the test says (``ticks``)."""
     from corrcore_app.served_page import PageDelivery
     ticks, session = [], _Session()
-    doc = types.SimpleNamespace(session_context=types.SimpleNamespace(_session=session),
+    doc = types.SimpleNamespace(session_context=types.SimpleNamespace(_session=session, id="a-session"),
                                 add_next_tick_callback=ticks.append)
 
     def run_ticks():

@@ -1,0 +1,56 @@
+"""Panel's theme lookups answered from memory on the server (installed at the server's start: ``install``).
+
+Each Panel component asks its design for the theme's modifiers (``Design._get_modifiers``) every time
+it makes a Bokeh model and every time one of its properties changes. Each time, the theme's
+``base_css`` and ``css`` are read, and they are ``param.Filename`` parameters: every read resolves its
+path on disk (``os.path.isfile``). A new session's page asks ~500 times, a speed step dozens of times.
+A lookup takes 0.17 ms alone, but each ``stat`` releases the interpreter lock, and on a server whose
+other threads compute (another session's 3D animation, a receptance) the event loop then waits for
+the lock at each one. Measured, a sampler of the event loop's stacks over 5 new sessions' builds:
+``isfile`` was the first of all functions by its own time, 17 % of the build (docs/limits.md,
+"Latency").
+
+The modifiers depend only on the design, the component's type, the theme (its files, which the app
+never changes), whether the styles are isolated and whether the document is served: they are worked
+out once per such key. Panel copies the outer dictionary it returns and replaces its stylesheet list
+(``Design._patch_modifiers``), so each call gets its own copy of that dictionary; the values are the
+ones Panel's own cache (``Design._resolve_modifiers``) already shares between calls.
+"""
+
+from __future__ import annotations
+
+import threading
+
+_MAX_KEYS = 4096
+"""Bound of the memo (a page has a few dozen component types)."""
+
+
+def install() -> None:
+    """Memoise ``panel.theme.base.Design._get_modifiers`` by (design, component type, theme, isolated,
+    served). Process-wide; idempotent."""
+    from panel.io.state import state
+    from panel.theme.base import Design
+
+    lookup = Design.__dict__["_get_modifiers"].__func__
+    if getattr(lookup, "corrcore_memoised", False):
+        return
+    memo: dict = {}
+    lock = threading.Lock()
+
+    def get_modifiers(cls, viewable, theme=None, isolated=True):
+        served = bool(state.curdoc.session_context) if not state._is_pyodide and state.curdoc else False
+        key = (cls, type(viewable), theme, isolated, served)
+        try:
+            found = memo.get(key)
+        except TypeError:                       # an unhashable theme: Panel's own lookup
+            return lookup(cls, viewable, theme, isolated)
+        if found is None:
+            found = lookup(cls, viewable, theme, isolated)
+            with lock:
+                if len(memo) < _MAX_KEYS:
+                    memo[key] = found
+        modifiers, child_modifiers = found
+        return dict(modifiers), child_modifiers
+
+    get_modifiers.corrcore_memoised = True
+    Design._get_modifiers = classmethod(get_modifiers)
