@@ -216,9 +216,9 @@ def release_3d_on_unload(doc) -> None:
 
 
 UNUSED_BUNDLES = ("bokeh-gl",)
-"""BokehJS's bundles the served pages go without, besides MathJax's: WebGL (the app's plots draw on
-canvas: corrcore_app.growth_view) and data tables (the app shows none); a browser test checks the
-whole page's models."""
+"""BokehJS's bundles the served pages go without, besides MathJax's: WebGL's (the app's plots draw on
+canvas: corrcore_app.growth_view; a browser test checks the whole page's plots). Not ``bokeh-tables``,
+though the app shows no table: Panel's own bundle needs it (without it no page loads)."""
 
 
 def leave_out_unused_bundles() -> None:
@@ -226,7 +226,7 @@ def leave_out_unused_bundles() -> None:
     1.8 MB): Panel adds it to every page that has a Markdown or HTML pane, in case its text holds TeX;
     the app's text holds none (a test reads it). Measured on a reload of the page, the browser's time
     from the page's answer to its scripts run: 0.26 - 0.90 s with the bundle, 0.23 - 0.34 s without.
-    UNUSED_BUNDLES (0.5 MB of the 2.9 MB of scripts left): Panel adds every one of BokehJS's bundles
+    UNUSED_BUNDLES (194 kB of the 2.9 MB of scripts left): Panel adds every one of BokehJS's bundles
     (docs/limits.md, "Latency"). Process-wide (the server's start); idempotent."""
     import panel.io.server as panel_server
     bundle = panel_server.bundle_resources

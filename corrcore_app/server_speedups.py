@@ -3,12 +3,9 @@
 Each Panel component asks its design for the theme's modifiers (``Design._get_modifiers``) every time
 it makes a Bokeh model and every time one of its properties changes. Each time, the theme's
 ``base_css`` and ``css`` are read, and they are ``param.Filename`` parameters: every read resolves its
-path on disk (``os.path.isfile``). A new session's page asks ~500 times, a speed step dozens of times.
-A lookup takes 0.17 ms alone, but each ``stat`` releases the interpreter lock, and on a server whose
-other threads compute (another session's 3D animation, a receptance) the event loop then waits for
-the lock at each one. Measured, a sampler of the event loop's stacks over 5 new sessions' builds:
-``isfile`` was the first of all functions by its own time, 17 % of the build (docs/limits.md,
-"Latency").
+path on disk (``os.path.isfile``). Measured: 0.20 ms a lookup, 477 lookups to build the whole page
+(about 95 ms of the server's event loop for each new session), and a lookup for each property a speed
+step changes; memoised, 2 us a lookup (docs/limits.md, "Latency").
 
 The modifiers depend only on the design, the component's type, the theme (its files, which the app
 never changes), whether the styles are isolated and whether the document is served: they are worked
