@@ -59,6 +59,17 @@ def _first_plot_drawn(page, timeout: float = 120000) -> None:
     _next_frames(page)
 
 
+def _load_time(page, url: str | None = None) -> float:
+    """s from the page's request (of ``url``, or a reload) to its first plot drawn."""
+    t0 = time.perf_counter()
+    if url is None:
+        page.reload()
+    else:
+        page.goto(url)
+    _first_plot_drawn(page)
+    return time.perf_counter() - t0
+
+
 def _wait_built(page) -> None:
     """Until the whole page is built: no card still shows its "Loading ..." hint (the page's later
     parts; a Playwright locator, which sees into the components' shadow roots)."""
@@ -257,10 +268,7 @@ def _reloads(page, n: int = 3) -> float:
     first plot drawn."""
     times = []
     for _ in range(n):
-        t0 = time.perf_counter()
-        page.reload()
-        _first_plot_drawn(page)
-        times.append(time.perf_counter() - t0)
+        times.append(_load_time(page))
         _wait_built(page)
         page.wait_for_function(JS_IDLE, timeout=180000)
         time.sleep(3.0)
@@ -273,10 +281,7 @@ def _second_tabs(context, url, n: int = 3) -> float:
     times = []
     for _ in range(n):
         page = context.new_page()
-        t0 = time.perf_counter()
-        page.goto(url)
-        _first_plot_drawn(page)
-        times.append(time.perf_counter() - t0)
+        times.append(_load_time(page, url))
         _wait_built(page)
         page.close()
         time.sleep(3.0)
@@ -290,9 +295,7 @@ def _warm_page_and_first_build(browser, url):
     anew."""
     page = browser.new_page(viewport={"width": 1500, "height": 1300})
     t0 = time.perf_counter()
-    page.goto(url)
-    _first_plot_drawn(page)
-    warm = time.perf_counter() - t0
+    warm = _load_time(page, url)
     _wait_built(page)
     whole = time.perf_counter() - t0
     time.sleep(3.0)

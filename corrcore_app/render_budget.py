@@ -23,11 +23,11 @@ def page_loading(owner) -> None:
     """A page of this server is loading, until :func:`page_loaded` (``owner``: hashable, the page's
     session id) or PAGE_LOAD_YIELD_S from now: every scene's animation holds its frame meanwhile. Called
     as the server creates the session (``app/server_lifecycle.py``), before it builds its document, and
-    again by the page's build. Without a GPU the viewer's software rendering of a playing animation
-    takes a core of the browser's machine whatever the frame rate (it draws as fast as it can while
-    updates come), and the server's animation threads share the interpreter with the new page's
-    build: a second tab's first plot beside a playing 3D view came in 4.0 - 4.5 s, 2.6 s for an empty
-    page (docs/limits.md, "Latency")."""
+    again by the page's build (for a server that runs no such hook: ``pn.serve``, the tests'). Without
+    a GPU the viewer's software rendering of a playing animation takes a core of the browser's machine
+    whatever the frame rate (it draws as fast as it can while updates come), and the server's animation
+    threads share the interpreter with the new page's build: a second tab's first plot beside a playing
+    3D view came in 4.0 - 4.5 s, 2.6 s for an empty page (docs/limits.md, "Latency")."""
     with _page_loads_lock:
         _page_loads[owner] = time.perf_counter() + PAGE_LOAD_YIELD_S
 

@@ -16,8 +16,6 @@ ones Panel's own cache (``Design._resolve_modifiers``) already shares between ca
 
 from __future__ import annotations
 
-import threading
-
 _MAX_KEYS = 4096
 """Bound of the memo (a page has a few dozen component types)."""
 
@@ -31,8 +29,7 @@ def install() -> None:
     lookup = Design.__dict__["_get_modifiers"].__func__
     if getattr(lookup, "corrcore_memoised", False):
         return
-    memo: dict = {}
-    lock = threading.Lock()
+    memo: dict = {}                  # a race computes a key twice, harmlessly: no lock
 
     def get_modifiers(cls, viewable, theme=None, isolated=True):
         served = bool(state.curdoc.session_context) if not state._is_pyodide and state.curdoc else False
@@ -43,9 +40,8 @@ def install() -> None:
             return lookup(cls, viewable, theme, isolated)
         if found is None:
             found = lookup(cls, viewable, theme, isolated)
-            with lock:
-                if len(memo) < _MAX_KEYS:
-                    memo[key] = found
+            if len(memo) < _MAX_KEYS:
+                memo[key] = found
         modifiers, child_modifiers = found
         return dict(modifiers), child_modifiers
 
