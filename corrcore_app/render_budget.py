@@ -15,6 +15,11 @@ import time
 
 PAGE_LOAD_YIELD_S = 8.0
 """How long (s) at most the playing animations hold their frames for one page's load (:func:`page_loading`)."""
+PAGE_CONNECT_WAIT_S = 4.0
+"""How long (s) after its document is built a page's load holds the animations if no browser has
+connected to its session: a request without a browser (curl, a link preview, a health check) would
+otherwise hold them for PAGE_LOAD_YIELD_S. A browser connects 0.3 - 1.0 s after the page's answer
+here (docs/limits.md, "Latency"); one released late only lets the animations play during its load."""
 _page_loads: dict[object, float] = {}        # a loading page's session id -> perf_counter() deadline
 _page_loads_lock = threading.Lock()
 

@@ -65,12 +65,12 @@ class PageDelivery:
     def _now_or_at_load(self, callback) -> None:
         """On the session's tick (where Bokeh also connects a browser and answers its pull). What comes
         while earlier results still wait joins them, so that results reach the page in order."""
-        if self._early or (not self._loaded and self._browser_connected()):
+        if self._early or (not self._loaded and self.browser_connected()):
             self._early.append(callback)
         else:
             callback()
 
-    def _browser_connected(self) -> bool:
+    def browser_connected(self) -> bool:
         """Whether a browser has connected to the session (it pulls the document as it connects).
         Without Bokeh's session at hand, True: the result then waits for the load."""
         session = getattr(self.doc.session_context, "_session", None)

@@ -17,7 +17,8 @@ URL, the lower cards after the first plots).
   pulls it with the document); one that comes once it has connected waits for the page's load, and
   results reach the page in order.
 - A served session holds the 3D animations from its creation (app/server_lifecycle.py), before its
-  document is built, until its page has loaded or the session ends.
+  document is built, until its page has loaded or the session ends; a request that no browser
+  follows holds them only briefly.
 - Panel's theme lookups, memoised on the server (corrcore_app.server_speedups), give what Panel's own
   give.
 """
@@ -235,6 +236,46 @@ def test_a_served_session_holds_the_3d_animations_from_its_creation(monkeypatch)
         assert not render_budget.pages_loading()
     finally:
         render_budget.page_loaded("a-new-session")
+
+
+def test_a_page_request_that_no_browser_follows_holds_the_3d_animations_briefly(monkeypatch):
+    """A request of the page without a browser (curl, a health check) holds the animations for
+    render_budget.PAGE_CONNECT_WAIT_S after its document's build, not for PAGE_LOAD_YIELD_S (set to
+    60 s here, so that the release can only come from the unconnected session's check)."""
+    import urllib.error
+    import urllib.request
+
+    from _app_server import app_page, served_in_process
+
+    from corrcore_app import render_budget
+    monkeypatch.setattr(render_budget, "PAGE_CONNECT_WAIT_S", 1.0)
+    monkeypatch.setattr(render_budget, "PAGE_LOAD_YIELD_S", 60.0)
+    with served_in_process(app_page(viewer3d=False)) as url:
+        for _ in range(200):                                 # the threaded server starts listening
+            try:
+                urllib.request.urlopen(url, timeout=120).read()
+                break
+            except urllib.error.URLError:
+                time.sleep(0.05)
+        answered = time.monotonic()
+        assert render_budget.pages_loading()                # the page's build holds them
+        while render_budget.pages_loading() and time.monotonic() - answered < 20.0:
+            time.sleep(0.05)
+        # released 1 s after the build, with 19 s of slack for a loaded machine; 60 s without the check
+        assert not render_budget.pages_loading()
+
+
+def test_a_page_whose_browser_has_connected_keeps_its_hold():
+    """The unconnected session's check leaves a connected page's hold (its first plots end it)."""
+    from corrcore_app import render_budget
+    for connected in (True, False):
+        page = types.SimpleNamespace(session_id="checked-session", browser_connected=lambda c=connected: c)
+        render_budget.page_loading("checked-session")
+        try:
+            CorrugationExplorer._release_unconnected(types.SimpleNamespace(_page=page))
+            assert render_budget.pages_loading() == connected
+        finally:
+            render_budget.page_loaded("checked-session")
 
 
 def test_memoised_theme_lookups_give_panels_own():
