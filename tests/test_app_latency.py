@@ -257,11 +257,14 @@ def test_a_page_request_that_no_browser_follows_holds_the_3d_animations_briefly(
                 break
             except urllib.error.URLError:
                 time.sleep(0.05)
+        else:
+            raise AssertionError(f"the in-process server at {url} did not answer in 10 s")
         answered = time.monotonic()
         assert render_budget.pages_loading()                # the page's build holds them
         while render_budget.pages_loading() and time.monotonic() - answered < 20.0:
             time.sleep(0.05)
-        # released 1 s after the build, with 19 s of slack for a loaded machine; 60 s without the check
+        # released 1 s after the build, with 19 s of slack for a loaded machine (and for an earlier
+        # test's hold, 8 s at most); 60 s without the check
         assert not render_budget.pages_loading()
 
 
