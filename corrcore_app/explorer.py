@@ -363,8 +363,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
             def first_step() -> None:
                 upper()
                 when_drawn(self._doc, now, lambda: tick(lambda: self._when_idle(lower)))
-            render_budget.page_loading(self._page.session_id)     # the 3D views hold their frames until the first plots
-            tick(self._release_unconnected, delay_ms=int(1000 * render_budget.PAGE_CONNECT_WAIT_S))
+            self._page.hold_3d_for_load()        # the 3D views hold their frames until the first plots
             when_first_drawn(self._doc, now, lambda: (render_budget.page_loaded(self._page.session_id),
                                                       tick(lambda: self._when_idle(first_step))))
         else:
@@ -388,12 +387,6 @@ class CorrugationExplorer(pn.viewable.Viewer):
                                              sidebar=[pn.Column(*sidebar(self.state, speed, upload, cases),
                                                                 sizing_mode="stretch_width")],
                                              main=[pn.Column(*main, *cards, sizing_mode="stretch_width")])
-
-    def _release_unconnected(self) -> None:
-        """No browser has connected to the session PAGE_CONNECT_WAIT_S after its build (a request
-        without a browser): its load holds the 3D animations no longer (render_budget.page_loading)."""
-        if not self._page.browser_connected():
-            render_budget.page_loaded(self._page.session_id)
 
     def _sync_url(self) -> None:
         """The sidebar's inputs in the page's URL query, both ways (corrcore_app.url_state): a link reopens

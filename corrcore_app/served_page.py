@@ -76,6 +76,21 @@ class PageDelivery:
         session = getattr(self.doc.session_context, "_session", None)
         return session is None or session.connection_count > 0
 
+    def hold_3d_for_load(self) -> None:
+        """Every 3D animation holds its frame for the page's load (render_budget.page_loading), until its
+        first plots are drawn, the session ends, or, if no browser has connected by then,
+        render_budget.PAGE_CONNECT_WAIT_S from now (release_if_unconnected)."""
+        from corrcore_app import render_budget
+        render_budget.page_loading(self.session_id)
+        self.next_tick(self.release_if_unconnected, delay_ms=int(1000 * render_budget.PAGE_CONNECT_WAIT_S))
+
+    def release_if_unconnected(self) -> None:
+        """If no browser has connected to the session (a request without one: curl, a health check),
+        its load holds the 3D animations no longer (render_budget.page_loading)."""
+        if not self.browser_connected():
+            from corrcore_app import render_budget
+            render_budget.page_loaded(self.session_id)
+
     def page_loaded(self) -> None:
         """The page has loaded (``pn.state.onload``): what waited, in order, on the next tick."""
         self._loaded = True
