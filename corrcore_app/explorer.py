@@ -21,7 +21,7 @@ from __future__ import annotations
 import panel as pn
 import param
 
-from corrcore_app import browser_speedups, render_budget, served_page, viewer3d
+from corrcore_app import browser_speedups, served_page, viewer3d
 from corrcore_app import compute as C
 from corrcore_app.compare_view import ComparePlots
 from corrcore_app.inputs import CASES, SIDEBAR_INPUTS
@@ -364,7 +364,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
                 upper()
                 when_drawn(self._doc, now, lambda: tick(lambda: self._when_idle(lower)))
             self._page.hold_3d_for_load()        # the 3D views hold their frames until the first plots
-            when_first_drawn(self._doc, now, lambda: (render_budget.page_loaded(self._page.session_id),
+            when_first_drawn(self._doc, now, lambda: (self._page.release_3d_hold(),
                                                       tick(lambda: self._when_idle(first_step))))
         else:
             upper()
@@ -443,8 +443,7 @@ class CorrugationExplorer(pn.viewable.Viewer):
         """Stop the session's runs (a wear process ends within a poll), its computations, its 3D scene and
         viser server (served: off the event loop, in the background); no page update after it. Idempotent."""
         if self._page is not None:
-            self._page.close()
-            render_budget.page_loaded(self._page.session_id)
+            self._page.close()               # and the hold of its load on the 3D views
         self.state.close()
         if self._hub is not None:
             viewer3d.close_hub(self._hub, background=self._doc is not None)

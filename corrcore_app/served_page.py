@@ -12,6 +12,8 @@ import logging
 import panel as pn
 from bokeh.models import CustomJS
 
+from corrcore_app import render_budget
+
 FIRST_DRAWN = "corrcore-first-drawn"
 """The tag the page puts on the receptance's source once it has drawn its first data."""
 FIRST_DRAWN_WAIT_MS = 30000
@@ -78,18 +80,20 @@ class PageDelivery:
 
     def hold_3d_for_load(self) -> None:
         """Every 3D animation holds its frame for the page's load (render_budget.page_loading), until its
-        first plots are drawn, the session ends, or, if no browser has connected by then,
-        render_budget.PAGE_CONNECT_WAIT_S from now (release_if_unconnected)."""
-        from corrcore_app import render_budget
+        first plots are drawn (release_3d_hold), the session ends (close), or, if no browser has
+        connected by then, render_budget.PAGE_CONNECT_WAIT_S from now (release_if_unconnected)."""
         render_budget.page_loading(self.session_id)
         self.next_tick(self.release_if_unconnected, delay_ms=int(1000 * render_budget.PAGE_CONNECT_WAIT_S))
 
+    def release_3d_hold(self) -> None:
+        """The page's load holds the 3D animations no longer (idempotent)."""
+        render_budget.page_loaded(self.session_id)
+
     def release_if_unconnected(self) -> None:
         """If no browser has connected to the session (a request without one: curl, a health check),
-        its load holds the 3D animations no longer (render_budget.page_loading)."""
+        release_3d_hold."""
         if not self.browser_connected():
-            from corrcore_app import render_budget
-            render_budget.page_loaded(self.session_id)
+            self.release_3d_hold()
 
     def page_loaded(self) -> None:
         """The page has loaded (``pn.state.onload``): what waited, in order, on the next tick."""
@@ -123,7 +127,9 @@ class PageDelivery:
                 raise
 
     def close(self) -> None:
+        """The session has ended: no more page updates, and its load holds the 3D animations no longer."""
         self.closed = True
+        self.release_3d_hold()
 
 SENT, DRAWN = "corrcore-sent-", "corrcore-drawn-"
 """Tag prefixes of :func:`when_drawn`: the server's "sent" and the page's "drawn" of one step."""

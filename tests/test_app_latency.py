@@ -39,7 +39,7 @@ from corrcore_app.engine import ManualEngine
 from corrcore_app.explorer import CorrugationExplorer
 from corrcore_app.growth_view import GrowthMapView
 from corrcore_app.plots import MOVING, CampbellPlot, ReceptancePlot, TrackPlot
-from corrcore_app.served_page import HeldFloatSlider, PageDelivery
+from corrcore_app.served_page import HeldFloatSlider
 from corrcore_app.settle import SETTLE_MS, Settled
 from corrcore_app.state import ExplorerState
 from corrcore_app.viewer3d import SCENE_HOLD_SLACK_S, SceneSpec, WaveView, WheelsetScene
@@ -272,13 +272,14 @@ def test_a_page_whose_browser_has_connected_keeps_its_hold():
     """The unconnected session's check leaves a connected page's hold (its first plots end it)."""
     from corrcore_app import render_budget
     for connected in (True, False):
-        page = types.SimpleNamespace(session_id="checked-session", browser_connected=lambda c=connected: c)
-        render_budget.page_loading("checked-session")
+        page, session, _ = _delivery()
+        session.connection_count = int(connected)
+        render_budget.page_loading(page.session_id)
         try:
-            PageDelivery.release_if_unconnected(page)
+            page.release_if_unconnected()
             assert render_budget.pages_loading() == connected
         finally:
-            render_budget.page_loaded("checked-session")
+            render_budget.page_loaded(page.session_id)
 
 
 def test_memoised_theme_lookups_give_panels_own():
